@@ -1,0 +1,186 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <handpose/cloud/concept.hpp>
+#include <handpose/core/random.hpp>
+#include <handpose/detail/parallel.hpp>
+#include <handpose/registration/icp.hpp>
+#include <handpose/search/kdtree.hpp>
+
+namespace handpose {
+
+/// Parameters of the paper's stochastic ICP (Algorithm 1) and of what we add to it.
+struct StochasticIcpParams {
+  int restarts = 50;            ///< random perturbations of the model (paper: n = 50)
+  int restart_iterations = 10;  ///< ICP iterations per restart (paper: 10)
+  int refine_iterations = 30;   ///< ICP iterations refining the best restart (paper: 30)
+  double translation_sigma = 0.1;  ///< [m] sigma of the Gaussian offset s (paper: 0.1)
+  double tolerance = 1e-5;         ///< relative RMSE change that stops an ICP run (paper: 1e-5)
+  std::uint64_t seed = 0;          ///< same seed + input -> same result, every thread count
+  int num_threads = 1;             ///< restarts run in parallel; 0 = all cores
+  /// [rad] largest rotation of a restart away from the prior; pi = uniform on SO(3) (paper).
+  double max_rotation = std::numbers::pi;
+  /// [m] as in IcpParams; also caps a missing correspondence's contribution to the score.
+  double max_correspondence_distance = std::numeric_limits<double>::infinity();
+  /// Restarts register a subsample of at most this many model points (coarse to fine); the
+  /// refinement uses every point. 0 = every point everywhere (the paper exactly).
+  std::size_t restart_model_points = 400;
+  double motion_tolerance = 1e-5;  ///< [m] as in IcpParams
+  /// Accelerated ICP in restarts and refinement (see IcpParams::acceleration): point-to-point
+  /// ICP creeps, and 10 + 30 plain iterations often stop short of the pose.
+  bool acceleration = true;
+
+  void validate() const {
+    if (restarts < 1) throw std::invalid_argument("StochasticIcpParams: restarts must be >= 1");
+    if (restart_iterations < 0) {
+      throw std::invalid_argument("StochasticIcpParams: restart_iterations must be >= 0");
+    }
+    if (refine_iterations < 0) {
+      throw std::invalid_argument("StochasticIcpParams: refine_iterations must be >= 0");
+    }
+    if (!(translation_sigma >= 0.0) || !std::isfinite(translation_sigma)) {
+      throw std::invalid_argument("StochasticIcpParams: translation_sigma must be finite, >= 0");
+    }
+    if (!(max_rotation >= 0.0) || !std::isfinite(max_rotation)) {
+      throw std::invalid_argument("StochasticIcpParams: max_rotation must be finite, >= 0");
+    }
+    if (num_threads < 0) {
+      throw std::invalid_argument("StochasticIcpParams: num_threads must be >= 0");
+    }
+    icp_params(0).validate();
+  }
+
+  /// The ICP parameters of one run.
+  [[nodiscard]] IcpParams icp_params(int iterations) const {
+    IcpParams p;
+    p.max_iterations = iterations;
+    p.tolerance = tolerance;
+    p.max_correspondence_distance = max_correspondence_distance;
+    p.motion_tolerance = motion_tolerance;
+    p.acceleration = acceleration;
+    p.num_threads = 1;
+    return p;
+  }
+};
+
+namespace detail {
+
+/// Score of a restart: RMSE where a model point without a correspondence counts as being at
+/// max_correspondence_distance (plain RMSE when there is no maximum).
+[[nodiscard]] inline double restart_score(const IcpResult& r, double max_d) {
+  if (r.status != Status::ok) return std::numeric_limits<double>::infinity();
+  if (!std::isfinite(max_d)) return r.rmse;
+  const double f = r.fitness;
+  return std::sqrt(f * r.rmse * r.rmse + (1.0 - f) * max_d * max_d);
+}
+
+template <point_cloud Model, point_cloud Data>
+IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
+                              const StochasticIcpParams& params,
+                              const Eigen::Isometry3d* prior) {
+  params.validate();
+  const IcpEngine<Data> engine(data);
+  const ModelPoints full = ModelPoints::from(model);
+  IcpResult failed;
+  failed.skipped_nonfinite = full.skipped_nonfinite;
+  if (full.local.size() < 3 || data.indexed_count() < 3) return failed;
+
+  const std::size_t cap = params.restart_model_points;
+  const std::size_t stride = cap > 0 && full.local.size() > cap
+                                 ? (full.local.size() + cap - 1) / cap
+                                 : 1;
+  const ModelPoints coarse = stride > 1 ? full.every(stride) : ModelPoints{};
+  const ModelPoints& restart_model = stride > 1 ? coarse : full;
+
+  // Centre of the restarts: the model's centroid placed on the data's centroid (no prior) or
+  // where the prior puts it; rotations are drawn about that centroid.
+  const Eigen::Matrix3d R0 =
+      prior ? Eigen::Matrix3d(prior->linear()) : Eigen::Matrix3d(Eigen::Matrix3d::Identity());
+  const Eigen::Vector3d c0 = prior ? Eigen::Vector3d(*prior * full.centroid) : engine.data_centroid();
+
+  const auto restarts = static_cast<std::size_t>(params.restarts);
+  std::vector<IcpResult> results(restarts);
+  const IcpParams restart_params = params.icp_params(params.restart_iterations);
+  for_each_block(restarts, 1, params.num_threads, [&](std::size_t first, std::size_t last,
+                                                      std::size_t) {
+    IcpWorkspace ws;
+    for (std::size_t r = first; r < last; ++r) {
+      // One stream per restart: the draws do not depend on which thread runs it.
+      Rng rng(splitmix64(params.seed + r));
+      const Eigen::Matrix3d Rr = rng.rotation_within(params.max_rotation);
+      const double sx = rng.normal();
+      const double sy = rng.normal();
+      const double sz = rng.normal();
+      const Eigen::Vector3d s = params.translation_sigma * Eigen::Vector3d(sx, sy, sz);
+      Eigen::Isometry3d T0 = Eigen::Isometry3d::Identity();
+      T0.linear() = Rr * R0;
+      T0.translation() = c0 + s - T0.linear() * full.centroid;
+      results[r] = engine.run(restart_model, T0, restart_params, ws);
+    }
+  });
+  // The restart closest to the data; ties go to the lowest index.
+  std::size_t best = 0;
+  double best_score = std::numeric_limits<double>::infinity();
+  for (std::size_t r = 0; r < restarts; ++r) {
+    const double score = restart_score(results[r], params.max_correspondence_distance);
+    if (score < best_score) {
+      best_score = score;
+      best = r;
+    }
+  }
+  if (!std::isfinite(best_score)) {
+    failed.status = results[0].status;
+    return failed;
+  }
+  IcpParams refine = params.icp_params(params.refine_iterations);
+  refine.num_threads = params.num_threads;
+  IcpWorkspace ws;
+  IcpResult out = engine.run(full, results[best].T_target_source, refine, ws);
+  out.best_restart = static_cast<int>(best);
+  return out;
+}
+
+}  // namespace detail
+
+/// The paper's stochastic ICP (Algorithm 1): `restarts` perturbed copies of the model, each a
+/// random rotation (uniform on SO(3), Arvo 1992; or within max_rotation of a prior) about the
+/// model's centroid placed on the data's centroid plus a Gaussian offset s ~ N(0, sigma^2 I)
+/// (one offset per restart), each run for restart_iterations of ICP; the restart closest to
+/// the data (lowest RMSE) is refined by refine_iterations more.
+///
+/// Beyond the paper: restarts register a subsample of restart_model_points points (coarse to
+/// fine; 0 turns it off), run in parallel (num_threads), and may be confined around a prior.
+/// @return as icp(), with best_restart set; deterministic for a seed and every thread count.
+/// @code
+///   const handpose::KdTree tree(cluster);
+///   const auto r = handpose::stochastic_icp(palm_template, tree, {.seed = 7, .num_threads = 2});
+/// @endcode
+template <point_cloud Model, point_cloud Data>
+[[nodiscard]] IcpResult stochastic_icp(const Model& model, const KdTree<Data>& data,
+                                       const StochasticIcpParams& params = {}) {
+  return detail::stochastic_icp_impl(model, data, params, nullptr);
+}
+
+/// Stochastic ICP around a prior pose (model -> data): restarts rotate within
+/// params.max_rotation of prior.linear() about where the prior puts the model's centroid, plus
+/// the Gaussian offset. This re-initialises a track that was lost near a known pose.
+template <point_cloud Model, point_cloud Data>
+[[nodiscard]] IcpResult stochastic_icp(const Model& model, const KdTree<Data>& data,
+                                       const StochasticIcpParams& params,
+                                       const Eigen::Isometry3d& prior) {
+  return detail::stochastic_icp_impl(model, data, params, &prior);
+}
+
+}  // namespace handpose

@@ -1,0 +1,51 @@
+find_package(Catch2 REQUIRED)  # v2 (Debian 12) or v3: both export Catch2::Catch2WithMain
+include(Catch)
+
+set(HANDPOSE_REAL_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/real" CACHE PATH
+    "Real sensor data (../shared/data/real beside the clone)")
+
+add_executable(handpose_tests
+  core/random_test.cpp
+  cloud/concept_test.cpp
+  search/kdtree_test.cpp
+  registration/rigid_test.cpp
+  registration/icp_test.cpp
+  registration/stochastic_icp_test.cpp)
+target_include_directories(handpose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(handpose_tests PRIVATE handpose::handpose Catch2::Catch2WithMain)
+target_compile_definitions(handpose_tests PRIVATE
+  HANDPOSE_REAL_DATA_DIR="${HANDPOSE_REAL_DATA_DIR}")
+target_compile_options(handpose_tests PRIVATE ${HANDPOSE_WARNINGS})
+catch_discover_tests(handpose_tests)
+
+# Every public header compiles on its own.
+file(GLOB_RECURSE public_headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/handpose/*.hpp)
+set(self_contained_srcs "")
+foreach(h IN LISTS public_headers)
+  file(RELATIVE_PATH rel ${PROJECT_SOURCE_DIR}/include ${h})
+  string(MAKE_C_IDENTIFIER ${rel} id)
+  file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/self_contained/${id}.cpp
+       CONTENT "#include <${rel}>\n#include <${rel}>\n")
+  list(APPEND self_contained_srcs ${CMAKE_CURRENT_BINARY_DIR}/self_contained/${id}.cpp)
+endforeach()
+add_library(handpose_header_check OBJECT ${self_contained_srcs})
+target_link_libraries(handpose_header_check PRIVATE handpose::handpose)
+target_compile_options(handpose_header_check PRIVATE ${HANDPOSE_WARNINGS})
+
+# A cloud type that does not fit gets a compile error that names the concept.
+get_target_property(_eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+add_test(NAME concept_error_names_point_cloud
+  COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only
+          -I${PROJECT_SOURCE_DIR}/include -I${_eigen_inc}
+          ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/not_a_cloud.cpp)
+set_tests_properties(concept_error_names_point_cloud PROPERTIES
+  PASS_REGULAR_EXPRESSION "point_cloud")
+
+# The installed package works in a consumer project (find_package), and add_subdirectory
+# builds only the target.
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_COMMAND}
+          -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
+          -DCXX=${CMAKE_CXX_COMPILER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run.cmake)

@@ -1,0 +1,13 @@
+# A consumer project: what a user writes to use handpose.
+cmake_minimum_required(VERSION 3.21)
+project(handpose_consumer LANGUAGES CXX)
+if(USE_SUBDIRECTORY)
+  add_subdirectory(${HANDPOSE_SOURCE_DIR} handpose)
+  if(TARGET handpose_tests)
+    message(FATAL_ERROR "add_subdirectory(handpose) must not build its tests")
+  endif()
+else()
+  find_package(handpose CONFIG REQUIRED)
+endif()
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE handpose::handpose)

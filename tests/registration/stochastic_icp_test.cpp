@@ -1,0 +1,131 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <handpose/registration.hpp>
+#include <support/catch.hpp>
+#include <support/clouds.hpp>
+
+using handpose::KdTree;
+using handpose::StochasticIcpParams;
+using handpose::Status;
+namespace ht = handpose::test;
+
+namespace {
+
+constexpr double deg = std::numbers::pi / 180.0;
+
+struct Trial {
+  std::vector<Eigen::Vector3f> model;
+  std::vector<Eigen::Vector3f> data;
+  Eigen::Isometry3d truth;
+  Eigen::Vector3d model_centroid;
+};
+
+// The data is the model's surface turned by `angle` about its centroid and moved by 5 cm.
+Trial trial(std::uint64_t seed, double angle, std::size_t n_model = 3000,
+            std::size_t n_data = 15000) {
+  Trial t;
+  t.model = ht::hand_surface(seed * 2 + 1, n_model, 0.001);
+  t.model_centroid = ht::centroid(t.model);
+  handpose::Rng rng(seed + 1000);
+  const Eigen::Vector3d axis = rng.unit_vector();
+  const Eigen::Vector3d dir = rng.unit_vector();
+  t.truth = ht::about(t.model_centroid, Eigen::AngleAxisd(angle, axis).toRotationMatrix(),
+                      0.05 * dir);
+  t.data = ht::transformed(ht::hand_surface(seed * 2 + 2, n_data, 0.001), t.truth);
+  return t;
+}
+
+bool recovered(const handpose::IcpResult& r, const Trial& t) {
+  const auto e = ht::pose_error_at(r.T_target_source, t.truth, t.model_centroid);
+  return r.ok() && e.rotation_deg < 2.0 && e.translation_m < 0.005;
+}
+
+}  // namespace
+
+TEST_CASE("stochastic ICP succeeds where plain ICP fails from a large rotation", "[stochastic]") {
+  const auto seed = GENERATE(1u, 2u, 3u);
+  const Trial t = trial(seed, 150 * deg);
+  const KdTree tree(t.data);
+  // Plain ICP from the centroids aligned, no rotation: a local minimum.
+  Eigen::Isometry3d centred = Eigen::Isometry3d::Identity();
+  centred.translation() = ht::centroid(t.data) - t.model_centroid;
+  const auto plain = handpose::icp(t.model, tree, {.max_iterations = 100}, centred);
+  CHECK_FALSE(recovered(plain, t));
+  const auto stochastic = handpose::stochastic_icp(t.model, tree, {.seed = seed});
+  CHECK(recovered(stochastic, t));
+  CHECK(stochastic.best_restart >= 0);
+  CHECK(stochastic.rmse < plain.rmse);
+}
+
+TEST_CASE("stochastic ICP recovers rotations up to 90 degrees", "[stochastic]") {
+  int ok = 0;
+  const int trials = 20;
+  for (int i = 0; i < trials; ++i) {
+    handpose::Rng rng(500 + static_cast<std::uint64_t>(i));
+    const double angle = rng.unit() * 90 * deg;
+    const Trial t = trial(100 + static_cast<std::uint64_t>(i), angle);
+    const KdTree tree(t.data);
+    if (recovered(handpose::stochastic_icp(t.model, tree, {.seed = 1}), t)) ++ok;
+  }
+  CHECK(ok >= 19);
+}
+
+TEST_CASE("stochastic ICP is deterministic across seeds and thread counts",
+          "[stochastic][determinism][threads]") {
+  const Trial t = trial(4, 60 * deg);
+  const KdTree tree(t.data);
+  const auto a = handpose::stochastic_icp(t.model, tree, {.seed = 9});
+  const auto b = handpose::stochastic_icp(t.model, tree, {.seed = 9});
+  CHECK(a.T_target_source.matrix() == b.T_target_source.matrix());
+  for (const int threads : {2, 3, 0}) {
+    const auto c = handpose::stochastic_icp(t.model, tree, {.seed = 9, .num_threads = threads});
+    CHECK(c.T_target_source.matrix() == a.T_target_source.matrix());
+    CHECK(c.best_restart == a.best_restart);
+    CHECK(c.rmse == a.rmse);
+  }
+  CHECK(recovered(a, t));
+  // Another seed draws other restarts and still finds the pose; a single restart shows the
+  // draw itself differs.
+  CHECK(recovered(handpose::stochastic_icp(t.model, tree, {.seed = 10}), t));
+  const auto one9 = handpose::stochastic_icp(t.model, tree, {.restarts = 1, .seed = 9});
+  const auto one10 = handpose::stochastic_icp(t.model, tree, {.restarts = 1, .seed = 10});
+  CHECK(one9.T_target_source.matrix() != one10.T_target_source.matrix());
+}
+
+TEST_CASE("stochastic ICP around a prior re-initialises a nearby pose", "[stochastic]") {
+  const Trial t = trial(5, 120 * deg);
+  const KdTree tree(t.data);
+  handpose::Rng rng(5);
+  const Eigen::Isometry3d prior = ht::perturbation(rng, 25 * deg, 0.02) * t.truth;
+  const auto r = handpose::stochastic_icp(
+      t.model, tree, {.restarts = 10, .translation_sigma = 0.01, .max_rotation = 30 * deg}, prior);
+  CHECK(recovered(r, t));
+}
+
+TEST_CASE("stochastic ICP without subsampling is the paper's algorithm", "[stochastic]") {
+  const Trial t = trial(6, 70 * deg);
+  const KdTree tree(t.data);
+  const auto r = handpose::stochastic_icp(t.model, tree, {.restart_model_points = 0});
+  CHECK(recovered(r, t));
+}
+
+TEST_CASE("stochastic ICP bad input", "[stochastic][edge]") {
+  const Trial t = trial(7, 10 * deg, 200, 500);
+  const KdTree tree(t.data);
+  const std::vector<Eigen::Vector3f> none;
+  CHECK(handpose::stochastic_icp(none, tree).status == Status::too_few_points);
+  const KdTree empty(none);
+  CHECK(handpose::stochastic_icp(t.model, empty).status == Status::too_few_points);
+  CHECK_THROWS_WITH(handpose::stochastic_icp(t.model, tree, {.restarts = 0}),
+                    Contains("restarts"));
+  CHECK_THROWS_WITH(handpose::stochastic_icp(t.model, tree, {.translation_sigma = -1.0}),
+                    Contains("translation_sigma"));
+  CHECK_THROWS_WITH(handpose::stochastic_icp(t.model, tree, {.num_threads = -1}),
+                    Contains("num_threads"));
+  CHECK_THROWS_WITH(handpose::stochastic_icp(t.model, tree, {.max_correspondence_distance = -1.0}),
+                    Contains("max_correspondence_distance"));
+}
