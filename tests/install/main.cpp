@@ -17,7 +17,7 @@ int main() {
     }
   }
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() << 0.003, -0.002, 0.001;
+  T.translation() << 0.001, -0.0008, 0.0005;  // under half the 5 mm grid spacing
   std::vector<Eigen::Vector3f> data;
   for (const auto& p : model) data.push_back((T * p.cast<double>()).cast<float>());
   const handpose::KdTree tree(data);

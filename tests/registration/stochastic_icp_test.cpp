@@ -61,9 +61,11 @@ TEST_CASE("stochastic ICP succeeds where plain ICP fails from a large rotation",
   CHECK(stochastic.rmse < plain.rmse);
 }
 
-TEST_CASE("stochastic ICP recovers rotations up to 90 degrees", "[stochastic]") {
+// Issue #2's bar: at least 95 of 100 trials with rotations uniform up to 90 degrees. About 20 s
+// in Release; the sanitizer runs leave [slow] out.
+TEST_CASE("stochastic ICP recovers rotations up to 90 degrees", "[stochastic][slow]") {
   int ok = 0;
-  const int trials = 20;
+  const int trials = 100;
   for (int i = 0; i < trials; ++i) {
     handpose::Rng rng(500 + static_cast<std::uint64_t>(i));
     const double angle = rng.unit() * 90 * deg;
@@ -71,7 +73,7 @@ TEST_CASE("stochastic ICP recovers rotations up to 90 degrees", "[stochastic]") 
     const KdTree tree(t.data);
     if (recovered(handpose::stochastic_icp(t.model, tree, {.seed = 1}), t)) ++ok;
   }
-  CHECK(ok >= 19);
+  CHECK(ok >= 95);
 }
 
 TEST_CASE("stochastic ICP is deterministic across seeds and thread counts",

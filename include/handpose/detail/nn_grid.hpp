@@ -7,8 +7,10 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -16,15 +18,17 @@
 
 namespace handpose::detail {
 
-/// A dense voxel grid over a copy of the indexed points, for the exact bounded nearest-neighbour
-/// queries of ICP. Points are stored in float, relative to the grid's origin (so precision does
-/// not depend on where the cloud sits), sorted by cell with cells in x-fastest order: the cells
-/// of one (y, z) row are contiguous in memory, so a ball query scans a few contiguous runs.
+/// An exact bounded nearest-neighbour structure for the many queries of ICP: a dense voxel grid
+/// of cell size c over a float copy of the points, in which every cell corner owns a block,
+/// the 2 x 2 x 2 cells around it, stored contiguously (each point is copied into the 8 blocks
+/// of its cell's corners).
 ///
-/// A query starts from an upper bound on the nearest distance (the previous correspondence,
-/// moved with the model), visits only the cells the bound's ball touches, and returns the
-/// exact nearest point inside it. When the ball would touch too many cells, it reports so and
-/// the caller falls back to the kd-tree with the same bound.
+/// A query at q lies within c/2 of its nearest corner on every axis, so that corner's block
+/// holds every point within c/2 of q: a query whose bound (the previous correspondence moved
+/// with the model) is below that scans one contiguous run of points, with no per-cell work.
+/// Larger bounds visit the blocks of even corners, which tile space; past a few of those the
+/// caller asks the kd-tree with the same bound. Points are stored relative to the grid origin,
+/// so precision does not depend on where the cloud sits.
 class NnGrid {
  public:
   struct Point {
@@ -34,12 +38,13 @@ class NnGrid {
 
   NnGrid() = default;
 
-  /// Builds over cloud[ids] (all finite). `spacing` is a typical nearest-neighbour distance
-  /// of the points [m]; cells are a few spacings wide.
+  /// Builds over cloud[ids] (all finite). Cells are a few typical point spacings wide, the
+  /// spacing estimated from how many cells of a coarse grid the points occupy.
   template <point_cloud Cloud>
-  NnGrid(const Cloud& cloud, std::span<const std::uint32_t> ids, double spacing) {
+  NnGrid(const Cloud& cloud, std::span<const std::uint32_t> ids) {
     const std::size_t n = ids.size();
     if (n == 0) return;
+    std::vector<Point> local(n);
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
     Eigen::Vector3d hi = -lo;
     for (const std::uint32_t id : ids) {
@@ -48,44 +53,109 @@ class NnGrid {
       hi = hi.cwiseMax(p);
     }
     const Eigen::Vector3d extent = (hi - lo).cwiseMax(Eigen::Vector3d::Constant(1e-9));
+    const double spacing = estimate_spacing(cloud, ids, lo, extent);
     double cell = std::max(spacing * cells_per_spacing, 1e-6 * extent.maxCoeff());
-    // Keep the dense table O(n): at most max(8 n, 4096) cells.
-    const double max_cells = std::max(8.0 * static_cast<double>(n), 4096.0);
+    // Keep the dense corner table O(n): at most max(2 n, 4096) corners.
+    const double max_corners = std::max(2.0 * static_cast<double>(n), 4096.0);
     for (;;) {
-      const double cells = std::floor(extent.x() / cell + 1.0) *
-                           std::floor(extent.y() / cell + 1.0) *
-                           std::floor(extent.z() / cell + 1.0);
-      if (cells <= max_cells) break;
-      cell *= std::cbrt(cells / max_cells) * 1.01;
+      const double corners = (std::floor(extent.x() / cell) + 2.0) *
+                             (std::floor(extent.y() / cell) + 2.0) *
+                             (std::floor(extent.z() / cell) + 2.0);
+      if (corners <= max_corners) break;
+      cell *= std::cbrt(corners / max_corners) * 1.01;
     }
     origin_ = lo;
     cell_ = static_cast<float>(cell);
     inv_cell_ = 1.0f / cell_;
-    dims_ = {static_cast<int>(extent.x() / cell) + 1, static_cast<int>(extent.y() / cell) + 1,
-             static_cast<int>(extent.z() / cell) + 1};
-    const std::size_t cells = static_cast<std::size_t>(dims_[0]) *
-                              static_cast<std::size_t>(dims_[1]) *
-                              static_cast<std::size_t>(dims_[2]);
-    std::vector<Point> local(n);
+    cells_ = {static_cast<int>(extent.x() / cell) + 1, static_cast<int>(extent.y() / cell) + 1,
+              static_cast<int>(extent.z() / cell) + 1};
+    corners_ = {cells_[0] + 1, cells_[1] + 1, cells_[2] + 1};
+    // 1. Counting sort of the points by cell (cells x-fastest).
+    const std::size_t cell_count = static_cast<std::size_t>(cells_[0]) *
+                                   static_cast<std::size_t>(cells_[1]) *
+                                   static_cast<std::size_t>(cells_[2]);
     std::vector<std::uint32_t> key(n);
-    start_.assign(cells + 1, 0);
+    std::vector<std::uint32_t> cell_start(cell_count + 1, 0);
     for (std::size_t i = 0; i < n; ++i) {
       const Eigen::Vector3d p = point3d(cloud, ids[i]) - lo;
       local[i] = Point{static_cast<float>(p.x()), static_cast<float>(p.y()),
                        static_cast<float>(p.z()), ids[i]};
-      const int cx = clamp_cell(local[i].x, 0);
-      const int cy = clamp_cell(local[i].y, 1);
-      const int cz = clamp_cell(local[i].z, 2);
-      key[i] = static_cast<std::uint32_t>(cell_index(cx, cy, cz));
-      ++start_[key[i] + 1];
+      const int cx = std::clamp(floor_int(local[i].x * inv_cell_), 0, cells_[0] - 1);
+      const int cy = std::clamp(floor_int(local[i].y * inv_cell_), 0, cells_[1] - 1);
+      const int cz = std::clamp(floor_int(local[i].z * inv_cell_), 0, cells_[2] - 1);
+      key[i] = static_cast<std::uint32_t>(
+          (static_cast<std::size_t>(cz) * static_cast<std::size_t>(cells_[1]) +
+           static_cast<std::size_t>(cy)) *
+              static_cast<std::size_t>(cells_[0]) +
+          static_cast<std::size_t>(cx));
+      ++cell_start[key[i] + 1];
     }
-    for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
-    points_.resize(n);
-    std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) points_[fill[key[i]]++] = local[i];
+    for (std::size_t c = 0; c < cell_count; ++c) cell_start[c + 1] += cell_start[c];
+    std::vector<Point> sorted(n);
+    {
+      std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+      for (std::size_t i = 0; i < n; ++i) sorted[fill[key[i]]++] = local[i];
+    }
+    // 2. Every corner's block: the cells (x-1..x, y-1..y, z-1..z), copied in corner order from
+    //    the sorted cells (sequential writes, a few contiguous reads).
+    const std::size_t corner_count = static_cast<std::size_t>(corners_[0]) *
+                                     static_cast<std::size_t>(corners_[1]) *
+                                     static_cast<std::size_t>(corners_[2]);
+    start_.assign(corner_count + 1, 0);
+    const auto cell_range = [&](int x, int y, int z) -> std::pair<std::uint32_t, std::uint32_t> {
+      if (x < 0 || y < 0 || z < 0 || x >= cells_[0] || y >= cells_[1] || z >= cells_[2]) {
+        return {0, 0};
+      }
+      const std::size_t c = (static_cast<std::size_t>(z) * static_cast<std::size_t>(cells_[1]) +
+                             static_cast<std::size_t>(y)) *
+                                static_cast<std::size_t>(cells_[0]) +
+                            static_cast<std::size_t>(x);
+      return {cell_start[c], cell_start[c + 1]};
+    };
+    // Corner (x, y, z) gathers the runs of cells x-1 and x (contiguous) in 4 (y, z) rows.
+    const auto for_each_run = [&](int x, int y, int z, const auto& fn) {
+      for (int dz = -1; dz <= 0; ++dz) {
+        for (int dy = -1; dy <= 0; ++dy) {
+          const auto a = cell_range(x - 1, y + dy, z + dz);
+          const auto b = cell_range(x, y + dy, z + dz);
+          if (a.first != a.second) fn(a.first, a.second);
+          if (b.first != b.second) fn(b.first, b.second);
+        }
+      }
+    };
+    std::size_t total = 0;
+    for (int z = 0; z < corners_[2]; ++z) {
+      for (int y = 0; y < corners_[1]; ++y) {
+        for (int x = 0; x < corners_[0]; ++x) {
+          for_each_run(x, y, z, [&](std::uint32_t a, std::uint32_t b) { total += b - a; });
+          start_[corner_index(x, y, z) + 1] = static_cast<std::uint32_t>(total);
+        }
+      }
+    }
+    // `pad` sentinels at the end keep the four-wide scan in bounds; they never win.
+    constexpr float far = 3.0e18f;
+    xs_.assign(total + pad, far);
+    ys_.assign(total + pad, far);
+    zs_.assign(total + pad, far);
+    ids_.assign(total, 0);
+    std::size_t slot = 0;
+    for (int z = 0; z < corners_[2]; ++z) {
+      for (int y = 0; y < corners_[1]; ++y) {
+        for (int x = 0; x < corners_[0]; ++x) {
+          for_each_run(x, y, z, [&](std::uint32_t a, std::uint32_t b) {
+            for (std::uint32_t j = a; j < b; ++j, ++slot) {
+              xs_[slot] = sorted[j].x;
+              ys_[slot] = sorted[j].y;
+              zs_[slot] = sorted[j].z;
+              ids_[slot] = sorted[j].id;
+            }
+          });
+        }
+      }
+    }
   }
 
-  [[nodiscard]] bool empty() const noexcept { return points_.empty(); }
+  [[nodiscard]] bool empty() const noexcept { return ids_.empty(); }
   [[nodiscard]] const Eigen::Vector3d& origin() const noexcept { return origin_; }
 
   /// Query in grid-local coordinates (point - origin()), in float.
@@ -95,92 +165,179 @@ class NnGrid {
 
   enum class Outcome : std::uint8_t {
     found,     ///< best holds the nearest point strictly inside the bound, or the bound stays
-    too_wide,  ///< the bound's ball touches more than max_cells cells: use the kd-tree
+    too_wide,  ///< the bound reaches too far (or there is none): use the kd-tree
   };
 
   /// Nearest point strictly closer than best_d2 (in/out, squared, grid-local units).
   /// On `found`, best_d2/best are updated only when a closer point exists.
-  Outcome nearest_within(const Query& q, float& best_d2, Point& best,
-                         int max_cells = 27) const {
-    if (points_.empty()) return Outcome::found;
-    if (!(best_d2 < std::numeric_limits<float>::infinity())) {
-      // No bound: seed from the query's own cell, if it has points.
-      const int cx = cell_of(q.x);
-      const int cy = cell_of(q.y);
-      const int cz = cell_of(q.z);
-      if (cx < 0 || cy < 0 || cz < 0 || cx >= dims_[0] || cy >= dims_[1] || cz >= dims_[2]) {
-        return Outcome::too_wide;
-      }
-      const std::size_t c = cell_index(cx, cy, cz);
-      if (start_[c] == start_[c + 1]) return Outcome::too_wide;
+  Outcome nearest_within(const Query& q, float& best_d2, Point& best) const {
+    if (ids_.empty()) return Outcome::found;
+    // The nearest corner and how far the query sits from it (<= c/2 inside the grid).
+    const int kx = floor_int(q.x * inv_cell_ + 0.5f);
+    const int ky = floor_int(q.y * inv_cell_ + 0.5f);
+    const int kz = floor_int(q.z * inv_cell_ + 0.5f);
+    const bool inside = kx >= 0 && ky >= 0 && kz >= 0 && kx < corners_[0] && ky < corners_[1] &&
+                        kz < corners_[2];
+    if (inside) {
+      // Scan the nearest corner's block first: it often holds a point within its reach even
+      // when the bound passed in is loose, and then the answer is exact at once.
+      const float off = std::max({std::abs(q.x - static_cast<float>(kx) * cell_),
+                                  std::abs(q.y - static_cast<float>(ky) * cell_),
+                                  std::abs(q.z - static_cast<float>(kz) * cell_)});
+      const float reach = cell_ - off;  // the block holds every point within `reach` of q
+      const std::size_t c = corner_index(kx, ky, kz);
       scan(q, start_[c], start_[c + 1], best_d2, best);
+      if (best_d2 <= reach * reach) return Outcome::found;
     }
+    if (!(best_d2 < std::numeric_limits<float>::infinity())) return Outcome::too_wide;
+    // A wider bound: the blocks of even corners tile space (corner 2b covers cells 2b-1, 2b).
     const float r = std::sqrt(best_d2);
-    const int x0 = std::max(0, cell_of(q.x - r));
-    const int x1 = std::min(dims_[0] - 1, cell_of(q.x + r));
-    const int y0 = std::max(0, cell_of(q.y - r));
-    const int y1 = std::min(dims_[1] - 1, cell_of(q.y + r));
-    const int z0 = std::max(0, cell_of(q.z - r));
-    const int z1 = std::min(dims_[2] - 1, cell_of(q.z + r));
-    if (x0 > x1 || y0 > y1 || z0 > z1) return Outcome::found;  // the ball misses the grid
-    if ((x1 - x0 + 1) * (y1 - y0 + 1) * (z1 - z0 + 1) > max_cells) return Outcome::too_wide;
-    for (int z = z0; z <= z1; ++z) {
-      const float dz = axis_gap(q.z, z);
-      for (int y = y0; y <= y1; ++y) {
-        const float dy = axis_gap(q.y, y);
-        if (dz * dz + dy * dy >= best_d2) continue;
-        const std::size_t row = cell_index(0, y, z);
-        scan(q, start_[row + static_cast<std::size_t>(x0)],
-             start_[row + static_cast<std::size_t>(x1) + 1], best_d2, best);
+    const int bx0 = std::max(0, block_of(q.x - r));
+    const int bx1 = std::min(last_block(0), block_of(q.x + r));
+    const int by0 = std::max(0, block_of(q.y - r));
+    const int by1 = std::min(last_block(1), block_of(q.y + r));
+    const int bz0 = std::max(0, block_of(q.z - r));
+    const int bz1 = std::min(last_block(2), block_of(q.z + r));
+    if (bx0 > bx1 || by0 > by1 || bz0 > bz1) return Outcome::found;  // the ball misses
+    if ((bx1 - bx0 + 1) * (by1 - by0 + 1) * (bz1 - bz0 + 1) > max_blocks) {
+      return Outcome::too_wide;
+    }
+    for (int bz = bz0; bz <= bz1; ++bz) {
+      const float dz = block_gap(q.z, bz);
+      for (int by = by0; by <= by1; ++by) {
+        const float dy = block_gap(q.y, by);
+        for (int bx = bx0; bx <= bx1; ++bx) {
+          const float dx = block_gap(q.x, bx);
+          if (dx * dx + dy * dy + dz * dz >= best_d2) continue;
+          const std::size_t c = corner_index(2 * bx, 2 * by, 2 * bz);
+          scan(q, start_[c], start_[c + 1], best_d2, best);
+        }
       }
     }
     return Outcome::found;
   }
 
  private:
-  // Cells are this many typical spacings wide: on a sampled surface a cell holds about
-  // (2.5)^2 ~ 6 points, and a query near the surface touches 1 to 8 cells.
-  static constexpr double cells_per_spacing = 2.5;
+  // A typical nearest-neighbour distance: the points occupy K cells of a coarse grid (64 along
+  // the longest side); spread over them, each point has an area of K c^2 / n, so the spacing
+  // is about c sqrt(K / n). Right for sampled surfaces (what depth cameras give), within a
+  // small factor for curves and volumes, which only changes the cell size, never a result.
+  template <point_cloud Cloud>
+  static double estimate_spacing(const Cloud& cloud, std::span<const std::uint32_t> ids,
+                                 const Eigen::Vector3d& lo, const Eigen::Vector3d& extent) {
+    const double c = extent.maxCoeff() / 64.0;
+    std::array<int, 3> dims{};
+    for (int a = 0; a < 3; ++a) {
+      dims[static_cast<std::size_t>(a)] = std::min(64, static_cast<int>(extent[a] / c) + 1);
+    }
+    std::vector<std::uint8_t> occupied(static_cast<std::size_t>(dims[0]) * dims[1] * dims[2], 0);
+    std::size_t k = 0;
+    for (const std::uint32_t id : ids) {
+      const Eigen::Vector3d p = (point3d(cloud, id) - lo) / c;
+      const int x = std::min(dims[0] - 1, static_cast<int>(p.x()));
+      const int y = std::min(dims[1] - 1, static_cast<int>(p.y()));
+      const int z = std::min(dims[2] - 1, static_cast<int>(p.z()));
+      auto& o = occupied[(static_cast<std::size_t>(z) * static_cast<std::size_t>(dims[1]) +
+                          static_cast<std::size_t>(y)) *
+                             static_cast<std::size_t>(dims[0]) +
+                         static_cast<std::size_t>(x)];
+      k += o == 0 ? 1 : 0;
+      o = 1;
+    }
+    return c * std::sqrt(static_cast<double>(k) / static_cast<double>(ids.size()));
+  }
 
-  [[nodiscard]] int cell_of(float v) const {
-    return static_cast<int>(std::floor(v * inv_cell_));
+  // Cells are this many typical spacings wide; a wide query may visit this many blocks.
+  static constexpr double cells_per_spacing = 3.5;
+  static constexpr int max_blocks = 64;
+  static constexpr std::uint32_t pad = 4;
+
+  // floor without a libm call (std::floor is one on baseline x86-64, which lacks SSE4.1);
+  // clamped so that far-away queries cannot overflow the int.
+  [[nodiscard]] static int floor_int(float v) {
+    const float c = std::clamp(v, -1e8f, 1e8f);
+    const int i = static_cast<int>(c);
+    return i - (c < static_cast<float>(i) ? 1 : 0);
   }
-  [[nodiscard]] int clamp_cell(float v, int axis) const {
-    return std::clamp(cell_of(v), 0, dims_[static_cast<std::size_t>(axis)] - 1);
-  }
-  [[nodiscard]] std::size_t cell_index(int x, int y, int z) const {
-    return (static_cast<std::size_t>(z) * static_cast<std::size_t>(dims_[1]) +
+  [[nodiscard]] std::size_t corner_index(int x, int y, int z) const {
+    return (static_cast<std::size_t>(z) * static_cast<std::size_t>(corners_[1]) +
             static_cast<std::size_t>(y)) *
-               static_cast<std::size_t>(dims_[0]) +
+               static_cast<std::size_t>(corners_[0]) +
            static_cast<std::size_t>(x);
   }
-  // Distance along one axis from v to the slab of cell c (0 inside).
-  [[nodiscard]] float axis_gap(float v, int c) const {
-    const float lo = static_cast<float>(c) * cell_;
-    const float hi = lo + cell_;
+  // The 8 corners of a cell, as offsets from its lowest corner.
+  [[nodiscard]] std::array<std::size_t, 8> offsets() const {
+    const std::size_t sx = 1;
+    const std::size_t sy = static_cast<std::size_t>(corners_[0]);
+    const std::size_t sz = sy * static_cast<std::size_t>(corners_[1]);
+    return {0, sx, sy, sx + sy, sz, sz + sx, sz + sy, sz + sx + sy};
+  }
+  // Block b (the even corner 2b) spans [(2b - 1) c, (2b + 1) c) along an axis.
+  [[nodiscard]] int block_of(float v) const { return floor_int((v * inv_cell_ + 1.0f) * 0.5f); }
+  [[nodiscard]] int last_block(int axis) const {
+    return (corners_[static_cast<std::size_t>(axis)] - 1) / 2;
+  }
+  [[nodiscard]] float block_gap(float v, int b) const {
+    const float lo = static_cast<float>(2 * b - 1) * cell_;
+    const float hi = lo + 2.0f * cell_;
     return v < lo ? lo - v : (v > hi ? v - hi : 0.0f);
   }
+
+  // Scans slots [first, last) four at a time. Reading past `last` into the next block is
+  // harmless: those are real points, and a real point can only be a correct, closer
+  // candidate; the arrays end with `pad` far sentinels. The fixed-width body becomes SIMD;
+  // the index is looked for only when a group holds a new minimum.
   void scan(const Query& q, std::uint32_t first, std::uint32_t last, float& best_d2,
             Point& best) const {
-    const Point* p = points_.data();
-    for (std::uint32_t j = first; j < last; ++j) {
-      const float dx = p[j].x - q.x;
-      const float dy = p[j].y - q.y;
-      const float dz = p[j].z - q.z;
-      const float d2 = dx * dx + dy * dy + dz * dz;
-      if (d2 < best_d2) {
-        best_d2 = d2;
-        best = p[j];
+    // GCC/Clang vector extensions: four lanes on every target (SSE2 on x86-64, NEON on ARM).
+    using v4f = float __attribute__((vector_size(16)));
+    using v4i = std::int32_t __attribute__((vector_size(16)));
+    const auto load = [](const float* p) {
+      v4f v;
+      std::memcpy(&v, p, sizeof v);
+      return v;
+    };
+    const v4f qx = {q.x, q.x, q.x, q.x};
+    const v4f qy = {q.y, q.y, q.y, q.y};
+    const v4f qz = {q.z, q.z, q.z, q.z};
+    v4f vmin = {best_d2, best_d2, best_d2, best_d2};
+    const auto f = static_cast<std::int32_t>(first);
+    v4i slot = {-1, -1, -1, -1};
+    v4i cur = {f, f + 1, f + 2, f + 3};
+    const v4i step = {4, 4, 4, 4};
+    for (std::uint32_t a = first; a < last; a += pad) {
+      const v4f dx = load(xs_.data() + a) - qx;
+      const v4f dy = load(ys_.data() + a) - qy;
+      const v4f dz = load(zs_.data() + a) - qz;
+      const v4f d2 = dx * dx + dy * dy + dz * dz;
+      const v4i lt = d2 < vmin;  // all ones where closer
+      vmin = reinterpret_cast<v4f>((reinterpret_cast<v4i>(d2) & lt) |
+                                   (reinterpret_cast<v4i>(vmin) & ~lt));
+      slot = (cur & lt) | (slot & ~lt);
+      cur += step;
+    }
+    std::int32_t best_slot = -1;
+    for (int k = 0; k < 4; ++k) {
+      if (vmin[k] < best_d2 || (vmin[k] == best_d2 && slot[k] >= 0 && best_slot >= 0 &&
+                                slot[k] < best_slot)) {
+        best_d2 = vmin[k];
+        best_slot = slot[k];
       }
+    }
+    if (best_slot >= 0) {
+      const auto s = static_cast<std::size_t>(best_slot);
+      best = Point{xs_[s], ys_[s], zs_[s], ids_[s]};
     }
   }
 
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   float cell_ = 1.0f;
   float inv_cell_ = 1.0f;
-  std::array<int, 3> dims_{0, 0, 0};
-  std::vector<std::uint32_t> start_;  // cell c holds points_[start_[c], start_[c + 1])
-  std::vector<Point> points_;
+  std::array<int, 3> cells_{0, 0, 0};
+  std::array<int, 3> corners_{0, 0, 0};
+  std::vector<std::uint32_t> start_;  // corner k's block holds slots [start_[k], start_[k + 1])
+  std::vector<float> xs_, ys_, zs_;   // grid-local coordinates, by slot
+  std::vector<std::uint32_t> ids_;    // cloud index, by slot
 };
 
 }  // namespace handpose::detail

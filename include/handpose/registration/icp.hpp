@@ -94,8 +94,44 @@ struct ModelPoints {
         ++m.skipped_nonfinite;
       }
     }
+    m.sort_spatially();
     m.recentre();
     return m;
+  }
+
+  /// Orders the points along a Morton (Z-order) curve, so that consecutive correspondence
+  /// queries touch neighbouring grid cells (cache locality); the order of the sums is the
+  /// only thing it changes in the result.
+  void sort_spatially() {
+    if (local.size() < 2) return;
+    Eigen::Vector3d lo = local[0];
+    Eigen::Vector3d hi = local[0];
+    for (const auto& p : local) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    const Eigen::Vector3d scale =
+        1023.0 * (hi - lo).cwiseMax(Eigen::Vector3d::Constant(1e-12)).cwiseInverse();
+    const auto spread = [](std::uint32_t v) {  // 10 bits -> every third bit of 30
+      std::uint64_t x = v & 0x3ffu;
+      x = (x | (x << 16)) & 0x30000ffull;
+      x = (x | (x << 8)) & 0x300f00full;
+      x = (x | (x << 4)) & 0x30c30c3ull;
+      x = (x | (x << 2)) & 0x9249249ull;
+      return x;
+    };
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> keys(local.size());
+    for (std::size_t i = 0; i < local.size(); ++i) {
+      const Eigen::Vector3d c = (local[i] - lo).cwiseProduct(scale);
+      keys[i] = {spread(static_cast<std::uint32_t>(c.x())) |
+                     (spread(static_cast<std::uint32_t>(c.y())) << 1) |
+                     (spread(static_cast<std::uint32_t>(c.z())) << 2),
+                 static_cast<std::uint32_t>(i)};
+    }
+    std::sort(keys.begin(), keys.end());  // ties by original index: deterministic
+    std::vector<Eigen::Vector3d> sorted(local.size());
+    for (std::size_t i = 0; i < keys.size(); ++i) sorted[i] = local[keys[i].second];
+    local.swap(sorted);
   }
 
   /// Every stride-th point (a deterministic subsample for coarse restarts).
@@ -142,10 +178,11 @@ struct IcpWorkspace {
 
 using Vector6 = Eigen::Matrix<double, 6, 1>;
 
-// Acceleration: steps count as aligned within 30 deg (Besl & McKay use 10 deg; on the hand
-// surface benchmark 30 deg recovers 98 of 100 stochastic trials, 10 deg 12 of 20), and the
-// factor doubles up to 2^6. Measured with benchmarks/icp_bench.cpp (success rate).
-inline constexpr double accel_alignment = 0.5236;  // [rad]
+// Acceleration: steps count as aligned within 40 deg (Besl & McKay use 10 deg), and the factor
+// doubles up to 2^6. On the benchmark surface, stochastic ICP (50 x 10 + 30) recovers 98 of
+// 100 trials with 40 deg, 95 with 30 deg, 12 of 20 with 10 deg, 7 of 20 without acceleration
+// (benchmarks/stochastic_success).
+inline constexpr double accel_alignment = 0.6981;  // [rad]
 inline constexpr int accel_max_doublings = 6;
 
 /// A pose step a -> b as (radius * rotation vector, centroid displacement), both in metres.
@@ -181,7 +218,7 @@ template <point_cloud Data>
 class IcpEngine {
  public:
   explicit IcpEngine(const KdTree<Data>& tree) : tree_(&tree) {
-    if (!tree.empty()) grid_ = NnGrid(tree.cloud(), tree.indices(), typical_spacing(tree));
+    if (!tree.empty()) grid_ = NnGrid(tree.cloud(), tree.indices());
   }
 
   [[nodiscard]] const KdTree<Data>& tree() const { return *tree_; }
@@ -221,7 +258,12 @@ class IcpEngine {
       const Eigen::Matrix3d A = T.linear();
       const Eigen::Vector3d b = T * model.centroid - grid_.origin();
       for_each_block(n, 512, p.num_threads, [&](std::size_t first, std::size_t last, std::size_t) {
-        for (std::size_t i = first; i < last; ++i) correspond(A * model.local[i] + b, max_d2, i, ws);
+        for (std::size_t i = first; i < last; ++i) {
+          // A point with no match of its own borrows its predecessor's (points are in Morton
+          // order, so it is a near one): any real point bounds the search.
+          const std::size_t seed = i > first && ws.match[i].id == none ? i - 1 : i;
+          correspond(A * model.local[i] + b, max_d2, i, ws.match[seed], ws);
+        }
       });
       std::size_t count = 0;
       double sum_d2 = 0.0;
@@ -336,32 +378,17 @@ class IcpEngine {
   }
 
  private:
-  // Median distance from a sample of points to their nearest other point.
-  static double typical_spacing(const KdTree<Data>& tree) {
-    const auto ids = tree.indices();
-    const std::size_t samples = std::min<std::size_t>(ids.size(), 256);
-    const std::size_t stride = std::max<std::size_t>(1, ids.size() / std::max<std::size_t>(1, samples));
-    std::vector<double> d;
-    std::array<Neighbor, 2> nn;
-    for (std::size_t i = 0; i < ids.size() && d.size() < samples; i += stride) {
-      const Eigen::Vector3d p = point3d(tree.cloud(), ids[i]);
-      if (tree.knn(p, nn) == 2 && nn[1].squared_distance > 0.0) {
-        d.push_back(std::sqrt(nn[1].squared_distance));
-      }
-    }
-    if (d.empty()) return 1e-6;
-    std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-    return d[d.size() / 2];
-  }
+  static constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
 
+  // `hint` is the point's previous match, or a neighbour's; either only bounds the search.
   void correspond(const Eigen::Vector3d& q_local, float max_d2, std::size_t i,
-                  IcpWorkspace& ws) const {
+                  NnGrid::Point hint, IcpWorkspace& ws) const {
     const NnGrid::Query q{static_cast<float>(q_local.x()), static_cast<float>(q_local.y()),
                           static_cast<float>(q_local.z())};
-    NnGrid::Point best = ws.match[i];
-    const std::uint32_t previous_id = best.id;
+    NnGrid::Point best = hint;
+    const std::uint32_t previous_id = ws.match[i].id;
     float best_d2 = std::numeric_limits<float>::infinity();
-    if (previous_id != std::numeric_limits<std::uint32_t>::max()) {
+    if (best.id != none) {
       const float dx = best.x - q.x;
       const float dy = best.y - q.y;
       const float dz = best.z - q.z;

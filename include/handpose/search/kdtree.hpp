@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <span>
 #include <stdexcept>
@@ -40,7 +41,8 @@ struct KdTreeParams {
 /// Every index it returns is an index into `cloud` (also when built over an index subset).
 ///
 /// Threading: construction is single-threaded; nearest/knn/radius are const and may be called
-/// concurrently from several threads, each with its own output buffer.
+/// concurrently from several threads, each with its own output buffer. The index itself is
+/// built by the first query (once, under std::call_once), so construction is O(n) and cheap.
 /// Class invariant: indices() is ascending and holds only finite points of cloud().
 template <point_cloud Cloud>
 class KdTree {
@@ -87,7 +89,7 @@ class KdTree {
     const auto q = to_query(query);
     if (!q || empty()) return std::nullopt;
     detail::BoundedNearest<scalar> result(inflated_squared(max_distance));
-    impl_->tree.findNeighbors(result, q->data(), detail::nanoflann_search_params());
+    impl_->index().findNeighbors(result, q->data(), detail::nanoflann_search_params());
     if (result.empty()) return std::nullopt;
     const std::uint32_t id = impl_->ids[result.index()];
     const double d2 = squared_distance_to(*q, id);
@@ -109,7 +111,7 @@ class KdTree {
     dist.resize(k);
     nanoflann::KNNResultSet<scalar, std::uint32_t, std::size_t> result(k);
     result.init(idx.data(), dist.data());
-    impl_->tree.findNeighbors(result, q->data(), detail::nanoflann_search_params());
+    impl_->index().findNeighbors(result, q->data(), detail::nanoflann_search_params());
     const std::size_t found = result.size();
     for (std::size_t j = 0; j < found; ++j) {
       const std::uint32_t id = impl_->ids[idx[j]];
@@ -131,7 +133,7 @@ class KdTree {
     thread_local std::vector<std::pair<std::uint32_t, scalar>> found;
     found.clear();
     detail::CollectWithin<scalar> result(inflated_squared(radius), found);
-    impl_->tree.findNeighbors(result, q->data(), detail::nanoflann_search_params());
+    impl_->index().findNeighbors(result, q->data(), detail::nanoflann_search_params());
     const double r2 = radius * radius;
     for (const auto& [slot, unused] : found) {
       const std::uint32_t id = impl_->ids[slot];
@@ -145,9 +147,11 @@ class KdTree {
   struct Adaptor {  // nanoflann's dataset-adaptor hooks
     const Cloud* cloud;
     const std::vector<std::uint32_t>* ids;
+    bool identity;  // ids == 0, 1, ..., n-1 (no hole, no subset): skip the indirection
     [[nodiscard]] std::size_t kdtree_get_point_count() const { return ids->size(); }
     [[nodiscard]] scalar kdtree_get_pt(std::size_t i, std::size_t dim) const {
-      return point_at(*cloud, (*ids)[i])(static_cast<Eigen::Index>(dim));
+      const std::size_t id = identity ? i : (*ids)[i];
+      return point_at(*cloud, id)(static_cast<Eigen::Index>(dim));
     }
     template <class Bbox>
     bool kdtree_get_bbox(Bbox&) const {
@@ -160,14 +164,24 @@ class KdTree {
 
   // On the heap so that KdTree moves cheaply: nanoflann's index keeps a reference to the
   // adaptor, which must not move.
+  // The nanoflann index is built on the first query that needs it (thread-safe): ICP answers
+  // its queries from its own correspondence grid, so a tree made only for icp() never pays
+  // for an index it does not use.
   struct Impl {
     Impl(const Cloud& c, std::vector<std::uint32_t>&& finite, const KdTreeParams& p)
         : ids(std::move(finite)),
-          adaptor{&c, &ids},
-          tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(p.max_leaf_size)) {}
+          adaptor{&c, &ids, ids.empty() || ids.back() + 1 == ids.size()},
+          tree(3, adaptor,
+               nanoflann::KDTreeSingleIndexAdaptorParams(
+                   p.max_leaf_size, nanoflann::KDTreeSingleIndexAdaptorFlags::SkipInitialBuildIndex)) {}
+    const Tree& index() {
+      std::call_once(built, [this] { tree.buildIndex(); });
+      return tree;
+    }
     std::vector<std::uint32_t> ids;
     Adaptor adaptor;
     Tree tree;
+    std::once_flag built;
   };
 
   static bool closer(const Neighbor& a, const Neighbor& b) {
