@@ -16,3 +16,11 @@ add_executable(stochastic_success stochastic_success.cpp)
 target_include_directories(stochastic_success PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(stochastic_success PRIVATE handpose::handpose)
 target_compile_options(stochastic_success PRIVATE ${HANDPOSE_WARNINGS})
+
+# CI builds the benchmarks and smoke-runs them; it never judges their times.
+if(HANDPOSE_BUILD_TESTS)
+  foreach(b icp_bench search_bench)
+    add_test(NAME smoke_${b} COMMAND ${b} --benchmark_min_time=0.01)
+  endforeach()
+  add_test(NAME smoke_stochastic_success COMMAND stochastic_success 2)
+endif()
