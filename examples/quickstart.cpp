@@ -20,7 +20,9 @@ int main() {
     for (int j = 0; j < 35; ++j) {
       const double x = -0.09 + 0.003 * i;
       const double y = -0.05 + 0.003 * j;
-      const double z = 0.02 * std::exp(-((x - 0.03) * (x - 0.03) + y * y) / 0.0015) + 0.15 * x * y;
+      // A curved, asymmetric patch the size of a hand: a bump on a twisted saddle.
+      const double z = 0.03 * std::exp(-((x - 0.03) * (x - 0.03) + y * y) / 0.0015) +
+                       0.4 * x * y + 0.3 * x * x - 0.2 * y * y;
       model.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
     }
   }
