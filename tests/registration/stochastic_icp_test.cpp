@@ -98,6 +98,23 @@ TEST_CASE("stochastic ICP is deterministic across seeds and thread counts",
   CHECK(one9.T_target_source.matrix() != one10.T_target_source.matrix());
 }
 
+TEST_CASE("stochastic ICP with screening keeps determinism and finds the pose",
+          "[stochastic][determinism][threads]") {
+  const Trial t = trial(8, 45 * deg);
+  const KdTree tree(t.data);
+  const StochasticIcpParams p{.seed = 3, .keep_restarts = 15, .screen_iterations = 3};
+  const auto one = handpose::stochastic_icp(t.model, tree, p);
+  auto p2 = p;
+  p2.num_threads = 2;
+  const auto two = handpose::stochastic_icp(t.model, tree, p2);
+  CHECK(one.T_target_source.matrix() == two.T_target_source.matrix());
+  CHECK(recovered(one, t));
+  CHECK_THROWS_WITH(handpose::stochastic_icp(t.model, tree, {.keep_restarts = -1}),
+                    Contains("keep_restarts"));
+  CHECK_THROWS_WITH(handpose::stochastic_icp(t.model, tree, {.screen_iterations = 0}),
+                    Contains("screen_iterations"));
+}
+
 TEST_CASE("stochastic ICP around a prior re-initialises a nearby pose", "[stochastic]") {
   const Trial t = trial(5, 120 * deg);
   const KdTree tree(t.data);

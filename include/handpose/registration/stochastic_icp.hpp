@@ -38,6 +38,12 @@ struct StochasticIcpParams {
   /// refinement uses every point. 0 = every point everywhere (the paper exactly).
   std::size_t restart_model_points = 400;
   double motion_tolerance = 1e-5;  ///< [m] as in IcpParams
+  /// Screening: all restarts run screen_iterations, and only the keep_restarts closest to the
+  /// data go on to restart_iterations (hopeless ones are dropped early). 0 = keep every one,
+  /// the default: on the benchmark surface keeping 15 after 3 iterations saves about a third
+  /// of the time but recovers 96 of 100 trials instead of 98.
+  int keep_restarts = 0;
+  int screen_iterations = 3;
   /// Accelerated ICP in restarts and refinement (see IcpParams::acceleration): point-to-point
   /// ICP creeps, and 10 + 30 plain iterations often stop short of the pose.
   bool acceleration = true;
@@ -58,6 +64,12 @@ struct StochasticIcpParams {
     }
     if (num_threads < 0) {
       throw std::invalid_argument("StochasticIcpParams: num_threads must be >= 0");
+    }
+    if (keep_restarts < 0) {
+      throw std::invalid_argument("StochasticIcpParams: keep_restarts must be >= 0");
+    }
+    if (screen_iterations < 1) {
+      throw std::invalid_argument("StochasticIcpParams: screen_iterations must be >= 1");
     }
     icp_params(0).validate();
   }
@@ -112,7 +124,14 @@ IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
 
   const auto restarts = static_cast<std::size_t>(params.restarts);
   std::vector<IcpResult> results(restarts);
-  const IcpParams restart_params = params.icp_params(params.restart_iterations);
+  // Screening (beyond the paper): every restart first runs screen_iterations; only the
+  // keep_restarts with the lowest scores run the rest of their restart_iterations. Decided
+  // after all restarts are screened, so the choice does not depend on the thread count.
+  const bool screening = params.keep_restarts > 0 &&
+                         static_cast<std::size_t>(params.keep_restarts) < restarts &&
+                         params.screen_iterations < params.restart_iterations;
+  const int first_iterations = screening ? params.screen_iterations : params.restart_iterations;
+  const IcpParams first_params = params.icp_params(first_iterations);
   for_each_block(restarts, 1, params.num_threads, [&](std::size_t first, std::size_t last,
                                                       std::size_t) {
     IcpWorkspace ws;
@@ -127,9 +146,31 @@ IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
       Eigen::Isometry3d T0 = Eigen::Isometry3d::Identity();
       T0.linear() = Rr * R0;
       T0.translation() = c0 + s - T0.linear() * full.centroid;
-      results[r] = engine.run(restart_model, T0, restart_params, ws);
+      results[r] = engine.run(restart_model, T0, first_params, ws);
     }
   });
+  if (screening) {
+    std::vector<std::size_t> order(restarts);
+    for (std::size_t r = 0; r < restarts; ++r) order[r] = r;
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return restart_score(results[a], params.max_correspondence_distance) <
+             restart_score(results[b], params.max_correspondence_distance);
+    });
+    const auto kept = static_cast<std::size_t>(params.keep_restarts);
+    for (std::size_t k = kept; k < restarts; ++k) {
+      results[order[k]].status = Status::too_few_points;  // dropped: never selected
+    }
+    const IcpParams rest = params.icp_params(params.restart_iterations - first_iterations);
+    for_each_block(kept, 1, params.num_threads, [&](std::size_t first, std::size_t last,
+                                                    std::size_t) {
+      IcpWorkspace ws;
+      for (std::size_t k = first; k < last; ++k) {
+        const std::size_t r = order[k];
+        if (results[r].status != Status::ok) continue;
+        results[r] = engine.run(restart_model, results[r].T_target_source, rest, ws);
+      }
+    });
+  }
   // The restart closest to the data; ties go to the lowest index.
   std::size_t best = 0;
   double best_score = std::numeric_limits<double>::infinity();
