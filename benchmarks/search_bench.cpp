@@ -18,9 +18,11 @@ std::vector<Eigen::Vector3f> cloud_of(std::size_t n) {
 
 void BM_KdTreeBuild(benchmark::State& state) {
   const auto cloud = cloud_of(static_cast<std::size_t>(state.range(0)));
+  const Eigen::Vector3f q = cloud[0];
   for (auto _ : state) {
+    // The index is built on the first query: construct and query once.
     const handpose::KdTree tree(cloud);
-    benchmark::DoNotOptimize(tree.indexed_count());
+    benchmark::DoNotOptimize(tree.nearest(q));
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }

@@ -91,44 +91,44 @@ class NnGrid {
       ++cell_start[key[i] + 1];
     }
     for (std::size_t c = 0; c < cell_count; ++c) cell_start[c + 1] += cell_start[c];
-    std::vector<Point> sorted(n);
+    std::vector<float> sx(n), sy(n), sz(n);
+    std::vector<std::uint32_t> sid(n);
     {
       std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
-      for (std::size_t i = 0; i < n; ++i) sorted[fill[key[i]]++] = local[i];
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint32_t j = fill[key[i]]++;
+        sx[j] = local[i].x;
+        sy[j] = local[i].y;
+        sz[j] = local[i].z;
+        sid[j] = local[i].id;
+      }
     }
-    // 2. Every corner's block: the cells (x-1..x, y-1..y, z-1..z), copied in corner order from
-    //    the sorted cells (sequential writes, a few contiguous reads).
+    // 2. Every corner's block: the cells (x-1..x, y-1..y, z-1..z). Cells x-1 and x of one
+    //    (y, z) row are contiguous in the sorted order, so a block is 4 runs, copied in corner
+    //    order (sequential writes).
     const std::size_t corner_count = static_cast<std::size_t>(corners_[0]) *
                                      static_cast<std::size_t>(corners_[1]) *
                                      static_cast<std::size_t>(corners_[2]);
     start_.assign(corner_count + 1, 0);
-    const auto cell_range = [&](int x, int y, int z) -> std::pair<std::uint32_t, std::uint32_t> {
-      if (x < 0 || y < 0 || z < 0 || x >= cells_[0] || y >= cells_[1] || z >= cells_[2]) {
-        return {0, 0};
-      }
-      const std::size_t c = (static_cast<std::size_t>(z) * static_cast<std::size_t>(cells_[1]) +
-                             static_cast<std::size_t>(y)) *
-                                static_cast<std::size_t>(cells_[0]) +
-                            static_cast<std::size_t>(x);
-      return {cell_start[c], cell_start[c + 1]};
+    const auto run = [&](int x, int y, int z) -> std::pair<std::uint32_t, std::uint32_t> {
+      if (y < 0 || z < 0 || y >= cells_[1] || z >= cells_[2]) return {0, 0};
+      const std::size_t row = (static_cast<std::size_t>(z) * static_cast<std::size_t>(cells_[1]) +
+                               static_cast<std::size_t>(y)) *
+                              static_cast<std::size_t>(cells_[0]);
+      const int lo_cell = std::max(x - 1, 0);
+      const int hi_cell = std::min(x, cells_[0] - 1);
+      return {cell_start[row + static_cast<std::size_t>(lo_cell)],
+              cell_start[row + static_cast<std::size_t>(hi_cell) + 1]};
     };
-    // Corner (x, y, z) gathers the runs of cells x-1 and x (contiguous) in 4 (y, z) rows.
-    const auto for_each_run = [&](int x, int y, int z, const auto& fn) {
-      for (int dz = -1; dz <= 0; ++dz) {
-        for (int dy = -1; dy <= 0; ++dy) {
-          const auto a = cell_range(x - 1, y + dy, z + dz);
-          const auto b = cell_range(x, y + dy, z + dz);
-          if (a.first != a.second) fn(a.first, a.second);
-          if (b.first != b.second) fn(b.first, b.second);
-        }
-      }
-    };
-    std::size_t total = 0;
+    std::uint32_t total = 0;
     for (int z = 0; z < corners_[2]; ++z) {
       for (int y = 0; y < corners_[1]; ++y) {
         for (int x = 0; x < corners_[0]; ++x) {
-          for_each_run(x, y, z, [&](std::uint32_t a, std::uint32_t b) { total += b - a; });
-          start_[corner_index(x, y, z) + 1] = static_cast<std::uint32_t>(total);
+          for (int d = 0; d < 4; ++d) {
+            const auto [a, b] = run(x, y - (d & 1), z - (d >> 1));
+            total += b - a;
+          }
+          start_[corner_index(x, y, z) + 1] = total;
         }
       }
     }
@@ -138,18 +138,20 @@ class NnGrid {
     ys_.assign(total + pad, far);
     zs_.assign(total + pad, far);
     ids_.assign(total, 0);
-    std::size_t slot = 0;
+    std::uint32_t slot = 0;
     for (int z = 0; z < corners_[2]; ++z) {
       for (int y = 0; y < corners_[1]; ++y) {
         for (int x = 0; x < corners_[0]; ++x) {
-          for_each_run(x, y, z, [&](std::uint32_t a, std::uint32_t b) {
-            for (std::uint32_t j = a; j < b; ++j, ++slot) {
-              xs_[slot] = sorted[j].x;
-              ys_[slot] = sorted[j].y;
-              zs_[slot] = sorted[j].z;
-              ids_[slot] = sorted[j].id;
-            }
-          });
+          for (int d = 0; d < 4; ++d) {
+            const auto [a, b] = run(x, y - (d & 1), z - (d >> 1));
+            const std::uint32_t len = b - a;
+            if (len == 0) continue;
+            std::memcpy(xs_.data() + slot, sx.data() + a, len * sizeof(float));
+            std::memcpy(ys_.data() + slot, sy.data() + a, len * sizeof(float));
+            std::memcpy(zs_.data() + slot, sz.data() + a, len * sizeof(float));
+            std::memcpy(ids_.data() + slot, sid.data() + a, len * sizeof(std::uint32_t));
+            slot += len;
+          }
         }
       }
     }
@@ -191,29 +193,31 @@ class NnGrid {
     }
     if (!(best_d2 < std::numeric_limits<float>::infinity())) return Outcome::too_wide;
     // A wider bound: the blocks of even corners tile space (corner 2b covers cells 2b-1, 2b).
+    const int hx = block_of(q.x);
+    const int hy = block_of(q.y);
+    const int hz = block_of(q.z);
+    if (!(best_d2 < std::numeric_limits<float>::infinity())) {
+      // No candidate yet: grow a cube of blocks around the query's block until it holds one
+      // (a cube of radius R blocks contains the ball of radius (2R - 1) c around the query).
+      for (int R = 1; R <= max_seed_ring; R *= 2) {
+        scan_blocks(q, hx - R, hx + R, hy - R, hy + R, hz - R, hz + R, best_d2, best);
+        const float covered = static_cast<float>(2 * R - 1) * cell_;
+        if (best_d2 <= covered * covered) return Outcome::found;
+        if (best_d2 < std::numeric_limits<float>::infinity()) break;
+      }
+      if (!(best_d2 < std::numeric_limits<float>::infinity())) return Outcome::too_wide;
+    }
     const float r = std::sqrt(best_d2);
-    const int bx0 = std::max(0, block_of(q.x - r));
-    const int bx1 = std::min(last_block(0), block_of(q.x + r));
-    const int by0 = std::max(0, block_of(q.y - r));
-    const int by1 = std::min(last_block(1), block_of(q.y + r));
-    const int bz0 = std::max(0, block_of(q.z - r));
-    const int bz1 = std::min(last_block(2), block_of(q.z + r));
-    if (bx0 > bx1 || by0 > by1 || bz0 > bz1) return Outcome::found;  // the ball misses
-    if ((bx1 - bx0 + 1) * (by1 - by0 + 1) * (bz1 - bz0 + 1) > max_blocks) {
+    const int bx0 = block_of(q.x - r);
+    const int bx1 = block_of(q.x + r);
+    const int by0 = block_of(q.y - r);
+    const int by1 = block_of(q.y + r);
+    const int bz0 = block_of(q.z - r);
+    const int bz1 = block_of(q.z + r);
+    if (bx1 - bx0 > 2 * max_ring || by1 - by0 > 2 * max_ring || bz1 - bz0 > 2 * max_ring) {
       return Outcome::too_wide;
     }
-    for (int bz = bz0; bz <= bz1; ++bz) {
-      const float dz = block_gap(q.z, bz);
-      for (int by = by0; by <= by1; ++by) {
-        const float dy = block_gap(q.y, by);
-        for (int bx = bx0; bx <= bx1; ++bx) {
-          const float dx = block_gap(q.x, bx);
-          if (dx * dx + dy * dy + dz * dz >= best_d2) continue;
-          const std::size_t c = corner_index(2 * bx, 2 * by, 2 * bz);
-          scan(q, start_[c], start_[c + 1], best_d2, best);
-        }
-      }
-    }
+    scan_blocks(q, bx0, bx1, by0, by1, bz0, bz1, best_d2, best);
     return Outcome::found;
   }
 
@@ -248,9 +252,38 @@ class NnGrid {
   }
 
   // Cells are this many typical spacings wide; a wide query may visit this many blocks.
-  static constexpr double cells_per_spacing = 3.5;
-  static constexpr int max_blocks = 64;
+  static constexpr double cells_per_spacing = 3.0;
+  // A query with no candidate grows its search to max_seed_ring blocks, a bounded one to
+  // max_ring; beyond either the kd-tree answers (far points: a stochastic restart's start).
+  static constexpr int max_seed_ring = 4;
+  static constexpr int max_ring = 4;
   static constexpr std::uint32_t pad = 4;
+
+  // Scans the blocks in [x0, x1] x [y0, y1] x [z0, z1] (clipped to the grid) that can hold a
+  // point closer than the current best.
+  void scan_blocks(const Query& q, int x0, int x1, int y0, int y1, int z0, int z1,
+                   float& best_d2, Point& best) const {
+    x0 = std::max(x0, 0);
+    y0 = std::max(y0, 0);
+    z0 = std::max(z0, 0);
+    x1 = std::min(x1, last_block(0));
+    y1 = std::min(y1, last_block(1));
+    z1 = std::min(z1, last_block(2));
+    for (int bz = z0; bz <= z1; ++bz) {
+      const float dz = block_gap(q.z, bz);
+      if (dz * dz >= best_d2) continue;
+      for (int by = y0; by <= y1; ++by) {
+        const float dy = block_gap(q.y, by);
+        if (dz * dz + dy * dy >= best_d2) continue;
+        for (int bx = x0; bx <= x1; ++bx) {
+          const float dx = block_gap(q.x, bx);
+          if (dx * dx + dy * dy + dz * dz >= best_d2) continue;
+          const std::size_t c = corner_index(2 * bx, 2 * by, 2 * bz);
+          if (start_[c] != start_[c + 1]) scan(q, start_[c], start_[c + 1], best_d2, best);
+        }
+      }
+    }
+  }
 
   // floor without a libm call (std::floor is one on baseline x86-64, which lacks SSE4.1);
   // clamped so that far-away queries cannot overflow the int.

@@ -132,9 +132,14 @@ RigidFit estimate_rigid_impl(const Source& source, const Target& target, const W
   if (point_count(target) != n) {
     throw std::invalid_argument("estimate_rigid: source and target must have the same size");
   }
-  // Pass 1: weighted centroids, so that pass 2 accumulates small deviations.
-  RigidMoments first;
+  // One pass, in coordinates relative to the first usable pair (the shifted-data form of the
+  // moments): the sums then hold deviations of the cloud's own size, not of its distance
+  // from the origin, so clouds far from the origin lose no precision.
+  RigidMoments m;
   std::size_t skipped = 0;
+  bool have_shift = false;
+  Eigen::Vector3d cs = Eigen::Vector3d::Zero();
+  Eigen::Vector3d ct = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d s = point3d(source, i);
     const Eigen::Vector3d t = point3d(target, i);
@@ -143,28 +148,18 @@ RigidFit estimate_rigid_impl(const Source& source, const Target& target, const W
       continue;
     }
     const double w = weight(i);
-    if (w > 0.0) first.add(s, t, w);
+    if (!(w > 0.0)) continue;
+    if (!have_shift) {
+      cs = s;
+      ct = t;
+      have_shift = true;
+    }
+    m.add(s - cs, t - ct, w);
   }
-  RigidFit fit;
-  if (first.pairs < 3 || !(first.weight > 0.0)) {
-    fit.used_pairs = first.pairs;
-    fit.skipped_nonfinite = skipped;
-    return fit;
-  }
-  const Eigen::Vector3d cs = first.sum_s / first.weight;
-  const Eigen::Vector3d ct = first.sum_t / first.weight;
-  RigidMoments m;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d s = point3d(source, i);
-    const Eigen::Vector3d t = point3d(target, i);
-    if (!is_finite_point(s) || !is_finite_point(t)) continue;
-    const double w = weight(i);
-    if (w > 0.0) m.add(s - cs, t - ct, w);
-  }
-  fit = solve_rigid(m, params.scaling);
+  RigidFit fit = solve_rigid(m, params.scaling);
   fit.skipped_nonfinite = skipped;
   if (fit.ok()) {
-    // Undo the centring: t' = ct + t_rel - s R cs.
+    // Undo the shift: t' = ct + t_rel - s R cs.
     const Eigen::Vector3d t_rel = fit.T_target_source.translation();
     fit.T_target_source.translation() = ct + t_rel - fit.scale * fit.T_target_source.linear() * cs;
   }
@@ -183,7 +178,7 @@ RigidFit estimate_rigid_impl(const Source& source, const Target& target, const W
 ///          paper, Status::too_few_points (< 3 usable pairs) or Status::degenerate (coincident
 ///          or collinear points: the rotation is not determined, none is made up)
 /// @throws  std::invalid_argument when the sizes differ
-/// @note    O(n), two passes, accumulation in double.
+/// @note    O(n), one pass, accumulation in double.
 /// @code
 ///   const auto fit = handpose::estimate_rigid(model_points, scene_points);
 ///   if (fit.ok()) use(fit.T_target_source);
