@@ -11,61 +11,24 @@
 #include <Eigen/Geometry>
 #include <handpose/registration.hpp>
 #include <support/clouds.hpp>
+#include <support/registration_data.hpp>
 
 namespace bench {
 
-struct IcpData {
-  std::vector<Eigen::Vector3f> model;
-  std::vector<Eigen::Vector3f> target;
-  Eigen::Isometry3d truth;
-};
+using IcpData = handpose::test::SurfacePair;
 
-/// Model and target of the ICP benchmark; `angle` [rad] and `distance` [m] of the truth.
+/// Model and target of the ICP benchmark: 10 deg / 2 cm.
 inline IcpData hand_icp_data(std::uint64_t seed = 1, double angle = 10.0 * std::numbers::pi / 180,
                              double distance = 0.02) {
-  handpose::Rng rng(seed);
-  IcpData d;
-  d.model = handpose::test::hand_surface(seed * 2 + 1, 3000, 0.001);
-  d.truth = handpose::test::perturbation(rng, angle, distance);
-  d.target =
-      handpose::test::transformed(handpose::test::hand_surface(seed * 2 + 2, 15000, 0.001), d.truth);
-  return d;
+  return handpose::test::hand_pair(seed, angle, distance);
 }
 
-/// The stochastic-ICP trial data: the target is the model's surface turned by `angle` about
-/// the model's centroid (random axis) and moved by 5 cm (random direction).
+/// The stochastic-ICP trial data.
 inline IcpData stochastic_trial(std::uint64_t seed, double angle) {
-  IcpData d;
-  d.model = handpose::test::hand_surface(seed * 2 + 1, 3000, 0.001);
-  const Eigen::Vector3d c = handpose::test::centroid(d.model);
-  handpose::Rng rng(seed + 1000);
-  const Eigen::Vector3d axis = rng.unit_vector();
-  const Eigen::Vector3d dir = rng.unit_vector();
-  d.truth = handpose::test::about(c, Eigen::AngleAxisd(angle, axis).toRotationMatrix(), 0.05 * dir);
-  d.target =
-      handpose::test::transformed(handpose::test::hand_surface(seed * 2 + 2, 15000, 0.001), d.truth);
-  return d;
+  return handpose::test::rotated_pair(seed, angle);
 }
 
-/// The plain loop every library is compared with: kd-tree 1-NN for every model point, then the
-/// closed-form Kabsch step, `iterations` times, no early stop.
-template <class Tree>
-Eigen::Isometry3d plain_icp(const std::vector<Eigen::Vector3f>& model, const Tree& tree,
-                            int iterations, Eigen::Isometry3d T = Eigen::Isometry3d::Identity()) {
-  Eigen::Matrix3Xd src(3, static_cast<Eigen::Index>(model.size()));
-  Eigen::Matrix3Xd dst(3, static_cast<Eigen::Index>(model.size()));
-  for (std::size_t i = 0; i < model.size(); ++i) {
-    src.col(static_cast<Eigen::Index>(i)) = model[i].cast<double>();
-  }
-  for (int it = 0; it < iterations; ++it) {
-    for (std::size_t i = 0; i < model.size(); ++i) {
-      const auto nn = tree.nearest(T * src.col(static_cast<Eigen::Index>(i)));
-      dst.col(static_cast<Eigen::Index>(i)) = handpose::point3d(tree.cloud(), nn->index);
-    }
-    T = handpose::estimate_rigid(src, dst).T_target_source;
-  }
-  return T;
-}
+using handpose::test::plain_icp;
 
 /// A plain nanoflann index straight over std::vector<Eigen::Vector3f> (no wrapper), as a user
 /// of nanoflann would write it: the baseline "plain nanoflann 1-NN + Kabsch loop".

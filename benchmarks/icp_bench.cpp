@@ -29,7 +29,7 @@ void BM_Icp30(benchmark::State& state) {
   const auto& d = data();
   Eigen::Isometry3d T;
   for (auto _ : state) {
-    const handpose::KdTree tree(d.target);
+    const handpose::KdTree tree(d.data);
     const auto r = handpose::icp(d.model, tree, {.max_iterations = 30, .tolerance = 0.0});
     T = r.T_target_source;
     benchmark::DoNotOptimize(T);
@@ -45,7 +45,7 @@ void BM_IcpDefaults(benchmark::State& state) {
   Eigen::Isometry3d T;
   int iterations = 0;
   for (auto _ : state) {
-    const handpose::KdTree tree(d.target);
+    const handpose::KdTree tree(d.data);
     const auto r = handpose::icp(d.model, tree);
     T = r.T_target_source;
     iterations = r.iterations;
@@ -60,7 +60,7 @@ void BM_PlainLoop30(benchmark::State& state) {
   const auto& d = data();
   Eigen::Isometry3d T;
   for (auto _ : state) {
-    const handpose::KdTree tree(d.target);
+    const handpose::KdTree tree(d.data);
     T = bench::plain_icp(d.model, tree, 30);
     benchmark::DoNotOptimize(T);
   }
@@ -73,7 +73,7 @@ void BM_PlainNanoflann30(benchmark::State& state) {
   const auto& d = data();
   Eigen::Isometry3d T;
   for (auto _ : state) {
-    T = bench::plain_nanoflann_icp(d.model, d.target, 30);
+    T = bench::plain_nanoflann_icp(d.model, d.data, 30);
     benchmark::DoNotOptimize(T);
   }
   report_error(state, T);
@@ -86,7 +86,7 @@ void BM_StochasticIcp(benchmark::State& state) {
   const auto d = bench::stochastic_trial(7, 60.0 * std::numbers::pi / 180);
   Eigen::Isometry3d T;
   for (auto _ : state) {
-    const handpose::KdTree tree(d.target);
+    const handpose::KdTree tree(d.data);
     const auto r = handpose::stochastic_icp(
         d.model, tree, {.seed = 1, .num_threads = static_cast<int>(state.range(0))});
     T = r.T_target_source;
@@ -102,7 +102,7 @@ BENCHMARK(BM_StochasticIcp)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseR
 void BM_StochasticIcpPaperExact(benchmark::State& state) {
   const auto d = bench::stochastic_trial(7, 60.0 * std::numbers::pi / 180);
   for (auto _ : state) {
-    const handpose::KdTree tree(d.target);
+    const handpose::KdTree tree(d.data);
     const auto r = handpose::stochastic_icp(d.model, tree,
                                             {.seed = 1,
                                              .num_threads = static_cast<int>(state.range(0)),
@@ -117,12 +117,12 @@ BENCHMARK(BM_StochasticIcpPaperExact)->Arg(1)->Arg(2)->Unit(benchmark::kMillisec
 void BM_StochasticPlainLoop(benchmark::State& state) {
   const auto d = bench::stochastic_trial(7, 60.0 * std::numbers::pi / 180);
   for (auto _ : state) {
-    const handpose::KdTree tree(d.target);
+    const handpose::KdTree tree(d.data);
     handpose::Rng rng(1);
     Eigen::Isometry3d best;
     double best_rmse = 1e300;
     const Eigen::Vector3d cm = handpose::test::centroid(d.model);
-    const Eigen::Vector3d cd = handpose::test::centroid(d.target);
+    const Eigen::Vector3d cd = handpose::test::centroid(d.data);
     for (int r = 0; r < 50; ++r) {
       Eigen::Isometry3d T0 = Eigen::Isometry3d::Identity();
       T0.linear() = rng.rotation();

@@ -9,51 +9,20 @@
 #include <support/clouds.hpp>
 #include <support/data.hpp>
 #include <support/pcd_ascii.hpp>
+#include <support/registration_data.hpp>
 
 using handpose::icp;
 using handpose::IcpParams;
 using handpose::KdTree;
 using handpose::Status;
 namespace ht = handpose::test;
+using ht::hand_pair;
+using ht::plain_icp;
+using ht::SurfacePair;
 
 namespace {
 
 constexpr double deg = std::numbers::pi / 180.0;
-
-struct SurfacePair {
-  std::vector<Eigen::Vector3f> model;  // template, model frame
-  std::vector<Eigen::Vector3f> data;   // the surface moved by truth
-  Eigen::Isometry3d truth;             // model -> data
-};
-
-// The benchmark setting: 3,000 model points onto 15,000 target points, 1 mm noise on each.
-SurfacePair hand_pair(std::uint64_t seed, double angle, double distance, std::size_t n_model = 3000,
-                      std::size_t n_data = 15000) {
-  handpose::Rng rng(seed);
-  SurfacePair s;
-  s.model = ht::hand_surface(seed * 2 + 1, n_model, 0.001);
-  s.truth = ht::perturbation(rng, angle, distance);
-  s.data = ht::transformed(ht::hand_surface(seed * 2 + 2, n_data, 0.001), s.truth);
-  return s;
-}
-
-// Reference ICP written the plain way: kd-tree 1-NN for every model point, then Kabsch.
-Eigen::Isometry3d plain_icp(const std::vector<Eigen::Vector3f>& model,
-                            const KdTree<std::vector<Eigen::Vector3f>>& tree, int iterations,
-                            Eigen::Isometry3d T = Eigen::Isometry3d::Identity()) {
-  Eigen::Matrix3Xd src(3, static_cast<Eigen::Index>(model.size()));
-  Eigen::Matrix3Xd dst(3, static_cast<Eigen::Index>(model.size()));
-  for (int it = 0; it < iterations; ++it) {
-    for (std::size_t i = 0; i < model.size(); ++i) {
-      const Eigen::Vector3d m = model[i].cast<double>();
-      const auto nn = tree.nearest(T * m);
-      src.col(static_cast<Eigen::Index>(i)) = m;
-      dst.col(static_cast<Eigen::Index>(i)) = handpose::point3d(tree.cloud(), nn->index);
-    }
-    T = handpose::estimate_rigid(src, dst).T_target_source;
-  }
-  return T;
-}
 
 }  // namespace
 

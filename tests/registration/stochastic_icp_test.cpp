@@ -7,6 +7,7 @@
 #include <handpose/registration.hpp>
 #include <support/catch.hpp>
 #include <support/clouds.hpp>
+#include <support/registration_data.hpp>
 
 using handpose::KdTree;
 using handpose::StochasticIcpParams;
@@ -17,30 +18,15 @@ namespace {
 
 constexpr double deg = std::numbers::pi / 180.0;
 
-struct Trial {
-  std::vector<Eigen::Vector3f> model;
-  std::vector<Eigen::Vector3f> data;
-  Eigen::Isometry3d truth;
-  Eigen::Vector3d model_centroid;
-};
+using Trial = ht::SurfacePair;
 
 // The data is the model's surface turned by `angle` about its centroid and moved by 5 cm.
-Trial trial(std::uint64_t seed, double angle, std::size_t n_model = 3000,
-            std::size_t n_data = 15000) {
-  Trial t;
-  t.model = ht::hand_surface(seed * 2 + 1, n_model, 0.001);
-  t.model_centroid = ht::centroid(t.model);
-  handpose::Rng rng(seed + 1000);
-  const Eigen::Vector3d axis = rng.unit_vector();
-  const Eigen::Vector3d dir = rng.unit_vector();
-  t.truth = ht::about(t.model_centroid, Eigen::AngleAxisd(angle, axis).toRotationMatrix(),
-                      0.05 * dir);
-  t.data = ht::transformed(ht::hand_surface(seed * 2 + 2, n_data, 0.001), t.truth);
-  return t;
+Trial trial(std::uint64_t seed, double angle, std::size_t n_model = 3000, std::size_t n_data = 15000) {
+  return ht::rotated_pair(seed, angle, n_model, n_data);
 }
 
 bool recovered(const handpose::IcpResult& r, const Trial& t) {
-  const auto e = ht::pose_error_at(r.T_target_source, t.truth, t.model_centroid);
+  const auto e = ht::pose_error_at(r.T_target_source, t.truth, ht::centroid(t.model));
   return r.ok() && e.rotation_deg < 2.0 && e.translation_m < 0.005;
 }
 
@@ -52,7 +38,7 @@ TEST_CASE("stochastic ICP succeeds where plain ICP fails from a large rotation",
   const KdTree tree(t.data);
   // Plain ICP from the centroids aligned, no rotation: a local minimum.
   Eigen::Isometry3d centred = Eigen::Isometry3d::Identity();
-  centred.translation() = ht::centroid(t.data) - t.model_centroid;
+  centred.translation() = ht::centroid(t.data) - ht::centroid(t.model);
   const auto plain = handpose::icp(t.model, tree, {.max_iterations = 100}, centred);
   CHECK_FALSE(recovered(plain, t));
   const auto stochastic = handpose::stochastic_icp(t.model, tree, {.seed = seed});
