@@ -45,7 +45,8 @@ struct PlainNanoflann {
     }
   };
   using Tree = nanoflann::KDTreeSingleIndexAdaptor<
-      nanoflann::L2_Simple_Adaptor<float, Adaptor, float, std::uint32_t>, Adaptor, 3, std::uint32_t>;
+      nanoflann::L2_Simple_Adaptor<float, Adaptor, float, std::uint32_t>, Adaptor, 3,
+      std::uint32_t>;
   explicit PlainNanoflann(const std::vector<Eigen::Vector3f>& p)
       : adaptor{&p}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {}
   [[nodiscard]] std::uint32_t nearest(const Eigen::Vector3f& q) const {
@@ -69,7 +70,8 @@ inline Eigen::Isometry3d plain_nanoflann_icp(const std::vector<Eigen::Vector3f>&
   std::vector<Eigen::Vector3f> matched(model.size());
   for (int it = 0; it < iterations; ++it) {
     const Eigen::Isometry3f Tf = T.cast<float>();
-    for (std::size_t i = 0; i < model.size(); ++i) matched[i] = target[tree.nearest(Tf * model[i])];
+    for (std::size_t i = 0; i < model.size(); ++i)
+      matched[i] = target[tree.nearest(Tf * model[i])];
     T = handpose::estimate_rigid(model, matched).T_target_source;
   }
   return T;

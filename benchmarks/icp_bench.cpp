@@ -144,7 +144,8 @@ BENCHMARK(BM_StochasticPlainLoop)->Unit(benchmark::kMillisecond)->Iterations(2);
 void BM_EstimateRigid(benchmark::State& state) {
   const auto& d = data();
   const auto moved = handpose::test::transformed(d.model, d.truth);
-  for (auto _ : state) benchmark::DoNotOptimize(handpose::estimate_rigid(d.model, moved));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(handpose::estimate_rigid(d.model, moved));
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(d.model.size()));
 }
 BENCHMARK(BM_EstimateRigid)->Unit(benchmark::kMicrosecond);

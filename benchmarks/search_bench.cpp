@@ -47,7 +47,8 @@ void BM_BruteForceNearest(benchmark::State& state) {
   for (auto _ : state) {
     const Eigen::Vector3f q = queries[i++ & 4095];
     float best = 1e30f;
-    for (const auto& p : cloud) best = std::min(best, (p - q).squaredNorm());
+    for (const auto& p : cloud)
+      best = std::min(best, (p - q).squaredNorm());
     benchmark::DoNotOptimize(best);
   }
   state.SetItemsProcessed(state.iterations());

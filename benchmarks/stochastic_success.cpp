@@ -17,8 +17,8 @@ bool trial_ok(std::uint64_t seed, double angle, int threads) {
   const auto d = bench::stochastic_trial(seed, angle);
   const handpose::KdTree tree(d.data);
   const auto r = handpose::stochastic_icp(d.model, tree, {.seed = 1, .num_threads = threads});
-  const auto e = handpose::test::pose_error_at(r.T_target_source, d.truth,
-                                               handpose::test::centroid(d.model));
+  const auto e =
+      handpose::test::pose_error_at(r.T_target_source, d.truth, handpose::test::centroid(d.model));
   return r.ok() && e.rotation_deg < 2.0 && e.translation_m < 0.005;
 }
 

@@ -21,8 +21,8 @@ int main() {
       const double x = -0.09 + 0.003 * i;
       const double y = -0.05 + 0.003 * j;
       // A curved, asymmetric patch the size of a hand: a bump on a twisted saddle.
-      const double z = 0.03 * std::exp(-((x - 0.03) * (x - 0.03) + y * y) / 0.0015) +
-                       0.4 * x * y + 0.3 * x * x - 0.2 * y * y;
+      const double z = 0.03 * std::exp(-((x - 0.03) * (x - 0.03) + y * y) / 0.0015) + 0.4 * x * y +
+                       0.3 * x * x - 0.2 * y * y;
       model.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
     }
   }
@@ -32,7 +32,8 @@ int main() {
                        .toRotationMatrix();
   truth.translation() << 0.05, -0.02, 1.8;  // 1.8 m in front of the camera
   std::vector<Eigen::Vector3f> data;
-  for (const auto& p : model) data.push_back((truth * p.cast<double>()).cast<float>());
+  for (const auto& p : model)
+    data.push_back((truth * p.cast<double>()).cast<float>());
 
   // 2. Index the data once; register the model onto it.
   const handpose::KdTree tree(data);

@@ -96,7 +96,8 @@ TEST_CASE("Map, Ref, blocks and spans read without copying", "[cloud]") {
   // The point of a Map refers into the buffer: same address.
   CHECK(handpose::point_at(map, 3).data() == ref.data() + 9);
   std::vector<Eigen::Vector3d> v(ref.cols());
-  for (Eigen::Index i = 0; i < ref.cols(); ++i) v[static_cast<std::size_t>(i)] = ref.col(i);
+  for (Eigen::Index i = 0; i < ref.cols(); ++i)
+    v[static_cast<std::size_t>(i)] = ref.col(i);
   const std::span<const Eigen::Vector3d> span(v);
   check_same_points(span, ref, 0.0);
   CHECK(handpose::point_at(v, 2).data() == v[2].data());
@@ -121,7 +122,8 @@ TEST_CASE("a user type adapts with a CloudTraits specialisation", "[cloud]") {
 
 TEST_CASE("organised and subset views", "[cloud]") {
   std::vector<Eigen::Vector3f> grid(6);
-  for (std::size_t i = 0; i < 6; ++i) grid[i] = Eigen::Vector3f::Constant(static_cast<float>(i));
+  for (std::size_t i = 0; i < 6; ++i)
+    grid[i] = Eigen::Vector3f::Constant(static_cast<float>(i));
   const auto org = handpose::organized(grid, 3, 2);
   CHECK(handpose::cloud_width(org) == 3);
   CHECK(handpose::cloud_height(org) == 2);

@@ -49,7 +49,8 @@ TEST_CASE("Arvo rotations are proper and uniform on SO(3)", "[random]") {
     CHECK(R.determinant() == Approx(1.0).margin(1e-12));
     mean += R;
     // Haar measure: P(angle <= pi/2) = (pi/2 - sin(pi/2)) / pi = 0.1817.
-    if (handpose::detail::rotation_angle(R) <= std::numbers::pi / 2) ++small;
+    if (handpose::detail::rotation_angle(R) <= std::numbers::pi / 2)
+      ++small;
   }
   mean /= n;
   CHECK(mean.norm() < 0.05);  // E[R] = 0 for the uniform distribution
@@ -64,7 +65,8 @@ TEST_CASE("rotation_within stays within its bound and follows the Haar angle law
   for (int i = 0; i < n; ++i) {
     const double a = handpose::detail::rotation_angle(rng.rotation_within(max_angle));
     CHECK(a <= max_angle + 1e-12);
-    if (a <= 0.25) ++below_half;
+    if (a <= 0.25)
+      ++below_half;
   }
   const double expected = (0.25 - std::sin(0.25)) / (max_angle - std::sin(max_angle));
   CHECK(static_cast<double>(below_half) / n == Approx(expected).margin(0.01));

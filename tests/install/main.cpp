@@ -19,7 +19,8 @@ int main() {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.translation() << 0.001, -0.0008, 0.0005;  // under half the 5 mm grid spacing
   std::vector<Eigen::Vector3f> data;
-  for (const auto& p : model) data.push_back((T * p.cast<double>()).cast<float>());
+  for (const auto& p : model)
+    data.push_back((T * p.cast<double>()).cast<float>());
   const handpose::KdTree tree(data);
   const auto r = handpose::icp(model, tree);
   const double err = (r.T_target_source.translation() - T.translation()).norm();

@@ -26,8 +26,7 @@ constexpr double deg = std::numbers::pi / 180.0;
 
 }  // namespace
 
-TEST_CASE("icp matches a plain nearest-neighbour + Kabsch loop iteration for iteration",
-          "[icp]") {
+TEST_CASE("icp matches a plain nearest-neighbour + Kabsch loop iteration for iteration", "[icp]") {
   const auto seed = GENERATE(1u, 2u, 3u);
   const SurfacePair s = hand_pair(seed, 10 * deg, 0.02);
   const KdTree tree(s.data);
@@ -131,16 +130,19 @@ TEST_CASE("max correspondence distance and trimming handle partial overlap", "[i
   std::vector<Eigen::Vector3f> partial;
   const Eigen::Isometry3d inv = s.truth.inverse();
   for (const auto& p : s.data) {
-    if ((inv * p.cast<double>()).x() > 0.0) partial.push_back(p);
+    if ((inv * p.cast<double>()).x() > 0.0)
+      partial.push_back(p);
   }
   handpose::Rng rng(6);
   for (int i = 0; i < 3000; ++i) {
-    partial.push_back((s.truth * Eigen::Vector3d(-0.07, 0.0, 0.08) + ht::gaussian_vector(rng, 0.01)).cast<float>());
+    partial.push_back((s.truth * Eigen::Vector3d(-0.07, 0.0, 0.08) + ht::gaussian_vector(rng, 0.01))
+                          .cast<float>());
   }
   const KdTree tree(partial);
   const Eigen::Vector3d c = ht::centroid(s.model);
   const auto plain = icp(s.model, tree, {.max_iterations = 400});
-  const auto bounded = icp(s.model, tree, {.max_iterations = 400, .max_correspondence_distance = 0.005});
+  const auto bounded =
+      icp(s.model, tree, {.max_iterations = 400, .max_correspondence_distance = 0.005});
   const auto trimmed = icp(s.model, tree, {.max_iterations = 400, .trim_fraction = 0.5});
   const auto e_plain = ht::pose_error_at(plain.T_target_source, s.truth, c);
   const auto e_bounded = ht::pose_error_at(bounded.T_target_source, s.truth, c);
@@ -198,7 +200,8 @@ TEST_CASE("icp bad input gives a clear status and loses nothing", "[icp][edge]")
   }
   SECTION("NaN model points are skipped and counted") {
     auto model = s.model;
-    for (std::size_t i = 0; i < model.size(); i += 10) model[i].setConstant(std::nanf(""));
+    for (std::size_t i = 0; i < model.size(); i += 10)
+      model[i].setConstant(std::nanf(""));
     const auto r = icp(model, tree);
     REQUIRE(r.ok());
     CHECK(r.skipped_nonfinite == 30);
@@ -210,7 +213,8 @@ TEST_CASE("icp bad input gives a clear status and loses nothing", "[icp][edge]")
   }
   SECTION("a collinear model is degenerate, and the pose is kept") {
     std::vector<Eigen::Vector3f> line;
-    for (int i = 0; i < 50; ++i) line.emplace_back(0.002f * static_cast<float>(i), 0.0f, 0.0f);
+    for (int i = 0; i < 50; ++i)
+      line.emplace_back(0.002f * static_cast<float>(i), 0.0f, 0.0f);
     const auto r = icp(line, tree, {}, initial);
     CHECK(r.status == Status::degenerate);
     CHECK(r.T_target_source.matrix() == initial.matrix());

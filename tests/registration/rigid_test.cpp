@@ -25,7 +25,8 @@ TEMPLATE_TEST_CASE("estimate_rigid recovers a random transform exactly", "[rigid
   const Eigen::Matrix3Xd src = handpose::test::random_points(rng, 200);
   const Eigen::Isometry3d T = handpose::test::random_rigid(rng, 2.0);
   const Eigen::Matrix3Xd dst = apply(T, src);
-  const auto fit = estimate_rigid(handpose::test::as<TestType>(src), handpose::test::as<TestType>(dst));
+  const auto fit =
+      estimate_rigid(handpose::test::as<TestType>(src), handpose::test::as<TestType>(dst));
   REQUIRE(fit.ok());
   CHECK(fit.used_pairs == 200);
   CHECK((fit.T_target_source.matrix() - T.matrix()).norm() < 1e-9);
@@ -51,7 +52,8 @@ TEST_CASE("estimate_rigid agrees with Eigen::umeyama, with and without scale", "
   const Eigen::Matrix3Xd src = handpose::test::random_points(rng, 300);
   const Eigen::Isometry3d T = handpose::test::random_rigid(rng, 1.0);
   Eigen::Matrix3Xd dst = apply(T, src, 1.7);
-  for (Eigen::Index i = 0; i < dst.cols(); ++i) dst.col(i) += handpose::test::gaussian_vector(rng, 0.01);
+  for (Eigen::Index i = 0; i < dst.cols(); ++i)
+    dst.col(i) += handpose::test::gaussian_vector(rng, 0.01);
   const Eigen::Matrix4d with_scale = Eigen::umeyama(src, dst, true);
   const Eigen::Matrix4d without = Eigen::umeyama(src, dst, false);
   const auto s = estimate_rigid(src, dst, {.scaling = handpose::Scaling::uniform});
@@ -64,7 +66,8 @@ TEST_CASE("estimate_rigid agrees with Eigen::umeyama, with and without scale", "
   // The paper's closed-form residual equals the directly measured one.
   const double direct = (dst - apply(r.T_target_source, src)).colwise().squaredNorm().sum();
   CHECK(r.residual == Approx(direct).epsilon(1e-9));
-  const double direct_s = (dst - apply(s.T_target_source, src, s.scale)).colwise().squaredNorm().sum();
+  const double direct_s =
+      (dst - apply(s.T_target_source, src, s.scale)).colwise().squaredNorm().sum();
   CHECK(s.residual == Approx(direct_s).epsilon(1e-9));
   CHECK(r.rmse == Approx(std::sqrt(direct / 300.0)).epsilon(1e-9));
 }
@@ -74,15 +77,17 @@ TEST_CASE("estimate_rigid properties: order, inverse, weights", "[rigid]") {
   const Eigen::Matrix3Xd src = handpose::test::random_points(rng, 50);
   const Eigen::Isometry3d T = handpose::test::random_rigid(rng, 1.0);
   Eigen::Matrix3Xd dst = apply(T, src);
-  for (Eigen::Index i = 0; i < dst.cols(); ++i) dst.col(i) += handpose::test::gaussian_vector(rng, 0.02);
+  for (Eigen::Index i = 0; i < dst.cols(); ++i)
+    dst.col(i) += handpose::test::gaussian_vector(rng, 0.02);
   const auto ab = estimate_rigid(src, dst);
   const auto ba = estimate_rigid(dst, src);
   CHECK((ab.T_target_source.inverse().matrix() - ba.T_target_source.matrix()).norm() < 1e-9);
   // Invariant to the order of the pairs.
   Eigen::Matrix3Xd src_r = src.rowwise().reverse();
   Eigen::Matrix3Xd dst_r = dst.rowwise().reverse();
-  CHECK((estimate_rigid(src_r, dst_r).T_target_source.matrix() - ab.T_target_source.matrix()).norm() <
-        1e-12);
+  CHECK(
+      (estimate_rigid(src_r, dst_r).T_target_source.matrix() - ab.T_target_source.matrix()).norm() <
+      1e-12);
   // Integer weights equal repeated pairs; a zero weight drops a pair.
   std::vector<double> w(50, 1.0);
   w[3] = 2.0;
@@ -90,7 +95,8 @@ TEST_CASE("estimate_rigid properties: order, inverse, weights", "[rigid]") {
   Eigen::Matrix3Xd src_rep(3, 50), dst_rep(3, 50);
   Eigen::Index k = 0;
   for (Eigen::Index i = 0; i < 50; ++i) {
-    if (i == 7) continue;
+    if (i == 7)
+      continue;
     src_rep.col(k) = src.col(i);
     dst_rep.col(k++) = dst.col(i);
     if (i == 3) {
@@ -143,7 +149,8 @@ TEST_CASE("estimate_rigid reports degenerate input instead of guessing", "[rigid
   }
   SECTION("collinear points") {
     Eigen::Matrix3Xd line(3, 20);
-    for (Eigen::Index i = 0; i < 20; ++i) line.col(i) = Eigen::Vector3d(1, 2, 3) * (0.1 * i) + Eigen::Vector3d(5, 0, 0);
+    for (Eigen::Index i = 0; i < 20; ++i)
+      line.col(i) = Eigen::Vector3d(1, 2, 3) * (0.1 * i) + Eigen::Vector3d(5, 0, 0);
     handpose::Rng rng(1);
     const Eigen::Isometry3d T = handpose::test::random_rigid(rng);
     CHECK(estimate_rigid(line, apply(T, line)).status == Status::degenerate);

@@ -10,8 +10,8 @@
 #include <support/registration_data.hpp>
 
 using handpose::KdTree;
-using handpose::StochasticIcpParams;
 using handpose::Status;
+using handpose::StochasticIcpParams;
 namespace ht = handpose::test;
 
 namespace {
@@ -21,7 +21,8 @@ constexpr double deg = std::numbers::pi / 180.0;
 using Trial = ht::SurfacePair;
 
 // The data is the model's surface turned by `angle` about its centroid and moved by 5 cm.
-Trial trial(std::uint64_t seed, double angle, std::size_t n_model = 3000, std::size_t n_data = 15000) {
+Trial trial(std::uint64_t seed, double angle, std::size_t n_model = 3000,
+            std::size_t n_data = 15000) {
   return ht::rotated_pair(seed, angle, n_model, n_data);
 }
 
@@ -57,7 +58,8 @@ TEST_CASE("stochastic ICP recovers rotations up to 90 degrees", "[stochastic][sl
     const double angle = rng.unit() * 90 * deg;
     const Trial t = trial(100 + static_cast<std::uint64_t>(i), angle);
     const KdTree tree(t.data);
-    if (recovered(handpose::stochastic_icp(t.model, tree, {.seed = 1}), t)) ++ok;
+    if (recovered(handpose::stochastic_icp(t.model, tree, {.seed = 1}), t))
+      ++ok;
   }
   CHECK(ok >= 95);
 }
@@ -125,8 +127,7 @@ TEST_CASE("stochastic ICP bad input", "[stochastic][edge]") {
   CHECK(handpose::stochastic_icp(none, tree).status == Status::too_few_points);
   const KdTree empty(none);
   CHECK(handpose::stochastic_icp(t.model, empty).status == Status::too_few_points);
-  CHECK_THROWS_WITH(handpose::stochastic_icp(t.model, tree, {.restarts = 0}),
-                    Contains("restarts"));
+  CHECK_THROWS_WITH(handpose::stochastic_icp(t.model, tree, {.restarts = 0}), Contains("restarts"));
   CHECK_THROWS_WITH(handpose::stochastic_icp(t.model, tree, {.translation_sigma = -1.0}),
                     Contains("translation_sigma"));
   CHECK_THROWS_WITH(handpose::stochastic_icp(t.model, tree, {.num_threads = -1}),

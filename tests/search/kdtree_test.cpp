@@ -30,7 +30,8 @@ std::vector<Neighbor> brute(const Cloud& cloud, const Eigen::Vector3d& q) {
   std::vector<Neighbor> all;
   for (std::size_t i = 0; i < handpose::point_count(cloud); ++i) {
     const Eigen::Vector3d p = handpose::point3d(cloud, i);
-    if (!handpose::is_finite_point(p)) continue;
+    if (!handpose::is_finite_point(p))
+      continue;
     all.push_back({static_cast<std::uint32_t>(i), (p - q).squaredNorm()});
   }
   std::sort(all.begin(), all.end(), [](const Neighbor& a, const Neighbor& b) {
@@ -42,8 +43,10 @@ std::vector<Neighbor> brute(const Cloud& cloud, const Eigen::Vector3d& q) {
 
 Eigen::Matrix3Xd cloud_with_nans_and_duplicates(handpose::Rng& rng, std::size_t n) {
   Eigen::Matrix3Xd m = handpose::test::random_points(rng, n, 0.5);
-  for (Eigen::Index i = 0; i + 7 < m.cols(); i += 7) handpose::test::poison(m, i);
-  for (Eigen::Index i = 3; i + 11 < m.cols(); i += 11) m.col(i + 1) = m.col(i);  // duplicates
+  for (Eigen::Index i = 0; i + 7 < m.cols(); i += 7)
+    handpose::test::poison(m, i);
+  for (Eigen::Index i = 3; i + 11 < m.cols(); i += 11)
+    m.col(i + 1) = m.col(i);  // duplicates
   return m;
 }
 
@@ -80,7 +83,8 @@ TEMPLATE_TEST_CASE("KdTree equals brute force for every adaptor", "[search]", Ei
     tree.radius(q, r, within);
     std::vector<Neighbor> expected_within;
     for (const auto& e : expected) {
-      if (e.squared_distance <= r * r) expected_within.push_back(e);
+      if (e.squared_distance <= r * r)
+        expected_within.push_back(e);
     }
     REQUIRE(within.size() == expected_within.size());
     for (std::size_t j = 0; j < within.size(); ++j) {
@@ -161,7 +165,8 @@ TEST_CASE("KdTree over an index subset returns cloud indices", "[search]") {
   Eigen::Matrix3Xd m = handpose::test::random_points(rng, 500);
   handpose::test::poison(m, 10);
   std::vector<std::uint32_t> subset;
-  for (std::uint32_t i = 0; i < 500; i += 3) subset.push_back(i);
+  for (std::uint32_t i = 0; i < 500; i += 3)
+    subset.push_back(i);
   subset.push_back(10);  // non-finite: dropped
   subset.push_back(3);   // duplicate: collapses
   const KdTree tree(m, subset);
@@ -191,10 +196,12 @@ TEST_CASE("KdTree queries run concurrently", "[search][threads]") {
   const Eigen::Matrix3Xd queries = handpose::test::random_points(rng, 400);
   const KdTree tree(m);
   std::vector<std::uint32_t> serial(400), parallel(400);
-  for (Eigen::Index i = 0; i < 400; ++i) serial[i] = tree.nearest(queries.col(i))->index;
+  for (Eigen::Index i = 0; i < 400; ++i)
+    serial[i] = tree.nearest(queries.col(i))->index;
   {
     std::jthread a([&] {
-      for (Eigen::Index i = 0; i < 200; ++i) parallel[i] = tree.nearest(queries.col(i))->index;
+      for (Eigen::Index i = 0; i < 200; ++i)
+        parallel[i] = tree.nearest(queries.col(i))->index;
     });
     std::jthread b([&] {
       std::array<Neighbor, 3> out;

@@ -55,7 +55,8 @@ inline Eigen::Vector3d gaussian_vector(Rng& rng, double sigma) {
 /// n points uniform in a cube of the given half extent [m].
 inline Eigen::Matrix3Xd random_points(Rng& rng, std::size_t n, double half_extent = 0.5) {
   Eigen::Matrix3Xd m(3, static_cast<Eigen::Index>(n));
-  for (Eigen::Index i = 0; i < m.cols(); ++i) m.col(i) = uniform_point(rng, half_extent);
+  for (Eigen::Index i = 0; i < m.cols(); ++i)
+    m.col(i) = uniform_point(rng, half_extent);
   return m;
 }
 
@@ -104,11 +105,11 @@ inline std::vector<Eigen::Vector3f> hand_surface(std::uint64_t seed, std::size_t
   return pts;
 }
 
-
 /// Centroid of a vector of points.
 inline Eigen::Vector3d centroid(const std::vector<Eigen::Vector3f>& pts) {
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (const auto& p : pts) c += p.cast<double>();
+  for (const auto& p : pts)
+    c += p.cast<double>();
   return c / static_cast<double>(pts.size());
 }
 
@@ -117,7 +118,8 @@ inline std::vector<Eigen::Vector3f> transformed(const std::vector<Eigen::Vector3
                                                 const Eigen::Isometry3d& T) {
   std::vector<Eigen::Vector3f> out;
   out.reserve(pts.size());
-  for (const auto& p : pts) out.push_back((T * p.cast<double>()).cast<float>());
+  for (const auto& p : pts)
+    out.push_back((T * p.cast<double>()).cast<float>());
   return out;
 }
 
@@ -157,9 +159,7 @@ struct As;
 
 template <class S>
 struct As<Eigen::Matrix<S, 3, Eigen::Dynamic>> {
-  static Eigen::Matrix<S, 3, Eigen::Dynamic> from(const Eigen::Matrix3Xd& m) {
-    return m.cast<S>();
-  }
+  static Eigen::Matrix<S, 3, Eigen::Dynamic> from(const Eigen::Matrix3Xd& m) { return m.cast<S>(); }
 };
 template <class S>
 struct As<Eigen::Matrix<S, Eigen::Dynamic, 3>> {
@@ -183,9 +183,9 @@ struct As<std::vector<PointXYZ>> {
   static std::vector<PointXYZ> from(const Eigen::Matrix3Xd& m) {
     std::vector<PointXYZ> v(static_cast<std::size_t>(m.cols()));
     for (Eigen::Index i = 0; i < m.cols(); ++i) {
-      v[static_cast<std::size_t>(i)] = PointXYZ{static_cast<float>(m(0, i)),
-                                                static_cast<float>(m(1, i)),
-                                                static_cast<float>(m(2, i)), 1.0f};
+      v[static_cast<std::size_t>(i)] =
+          PointXYZ{static_cast<float>(m(0, i)), static_cast<float>(m(1, i)),
+                   static_cast<float>(m(2, i)), 1.0f};
     }
     return v;
   }

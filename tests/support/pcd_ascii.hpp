@@ -22,19 +22,22 @@ struct AsciiPcd {
 
 inline AsciiPcd read_ascii_pcd(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
+  if (!in)
+    throw std::runtime_error(path + ": cannot open");
   AsciiPcd pcd;
   std::vector<std::string> fields;
   std::size_t points = 0;
   std::string line;
   while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
+    if (line.empty() || line[0] == '#')
+      continue;
     std::istringstream ls(line);
     std::string key;
     ls >> key;
     if (key == "FIELDS") {
       std::string f;
-      while (ls >> f) fields.push_back(f);
+      while (ls >> f)
+        fields.push_back(f);
     } else if (key == "WIDTH") {
       ls >> pcd.width;
     } else if (key == "HEIGHT") {
@@ -44,30 +47,37 @@ inline AsciiPcd read_ascii_pcd(const std::string& path) {
     } else if (key == "DATA") {
       std::string kind;
       ls >> kind;
-      if (kind != "ascii") throw std::runtime_error(path + ": only DATA ascii is supported here");
+      if (kind != "ascii")
+        throw std::runtime_error(path + ": only DATA ascii is supported here");
       break;
     }
   }
   int ix = -1, iy = -1, iz = -1;
   for (std::size_t i = 0; i < fields.size(); ++i) {
-    if (fields[i] == "x") ix = static_cast<int>(i);
-    if (fields[i] == "y") iy = static_cast<int>(i);
-    if (fields[i] == "z") iz = static_cast<int>(i);
+    if (fields[i] == "x")
+      ix = static_cast<int>(i);
+    if (fields[i] == "y")
+      iy = static_cast<int>(i);
+    if (fields[i] == "z")
+      iz = static_cast<int>(i);
   }
-  if (ix < 0 || iy < 0 || iz < 0) throw std::runtime_error(path + ": no x y z fields");
+  if (ix < 0 || iy < 0 || iz < 0)
+    throw std::runtime_error(path + ": no x y z fields");
   std::vector<double> values(fields.size());
   while (pcd.points.size() < points && std::getline(in, line)) {
     std::istringstream ls(line);
     for (auto& v : values) {
       std::string tok;
-      if (!(ls >> tok)) throw std::runtime_error(path + ": short data line");
+      if (!(ls >> tok))
+        throw std::runtime_error(path + ": short data line");
       v = std::stod(tok);  // accepts nan
     }
     pcd.points.emplace_back(static_cast<float>(values[static_cast<std::size_t>(ix)]),
                             static_cast<float>(values[static_cast<std::size_t>(iy)]),
                             static_cast<float>(values[static_cast<std::size_t>(iz)]));
   }
-  if (pcd.points.size() != points) throw std::runtime_error(path + ": truncated data");
+  if (pcd.points.size() != points)
+    throw std::runtime_error(path + ": truncated data");
   return pcd;
 }
 

@@ -33,7 +33,8 @@ concept point_cloud = requires(const Cloud& c, std::size_t i) {
   {
     traits_of<Cloud>::point(c, i)
     } -> std::convertible_to<Eigen::Matrix<typename traits_of<Cloud>::scalar, 3, 1>>;
-} && std::floating_point<typename traits_of<Cloud>::scalar>;
+}
+&&std::floating_point<typename traits_of<Cloud>::scalar>;
 
 /// A point cloud laid out as a width x height grid, row-major (index = row * width + column).
 template <class Cloud>

@@ -26,9 +26,8 @@ concept xyz_struct = requires(const P& p) {
 /// Any random-access, sized range of xyz structs: std::vector<MyPoint>, std::array,
 /// std::span, and pcl::PointCloud<pcl::PointXYZ> itself (it has begin/end/size). Zero-copy.
 template <class R>
-  requires std::ranges::random_access_range<const R> && std::ranges::sized_range<const R> &&
-           xyz_struct<std::ranges::range_value_t<R>> && (!eigen_dense<R>)
-struct CloudTraits<R> {
+requires std::ranges::random_access_range<const R> && std::ranges::sized_range<const R> &&
+    xyz_struct<std::ranges::range_value_t<R>> &&(!eigen_dense<R>)struct CloudTraits<R> {
   using scalar = std::remove_cvref_t<decltype(std::declval<std::ranges::range_value_t<R>>().x)>;
   static std::size_t size(const R& r) { return static_cast<std::size_t>(std::ranges::size(r)); }
   static Eigen::Matrix<scalar, 3, 1> point(const R& r, std::size_t i) {

@@ -31,7 +31,8 @@ class Rng {
   std::uint64_t below(std::uint64_t n) {
     const std::uint64_t threshold = (0 - n) % n;
     std::uint64_t x = engine_();
-    while (x < threshold) x = engine_();
+    while (x < threshold)
+      x = engine_();
     return x % n;
   }
 
@@ -77,7 +78,8 @@ class Rng {
   /// [rad]: a uniform axis and an angle whose density is proportional to 1 - cos(angle), the
   /// angle marginal of the Haar measure. max_angle >= pi gives rotation().
   Eigen::Matrix3d rotation_within(double max_angle) {
-    if (max_angle >= std::numbers::pi) return rotation();
+    if (max_angle >= std::numbers::pi)
+      return rotation();
     const Eigen::Vector3d axis = unit_vector();
     const double u = unit();
     // Invert the CDF F(a) = (a - sin a) / (max - sin max) by bisection (monotone, 60 halvings).

@@ -18,12 +18,14 @@ inline constexpr double rank_tolerance = 1e-9;
 /// Rotation angle [rad] of a rotation matrix, robust near 0 and pi.
 [[nodiscard]] inline double rotation_angle(const Eigen::Matrix3d& R) {
   const double c = std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0);
-  const double s = 0.5 * Eigen::Vector3d(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1))
-                             .norm();
+  const double s =
+      0.5 * Eigen::Vector3d(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1)).norm();
   return std::atan2(s, c);
 }
 
 /// Validation helper: true for a finite x > 0 (NaN fails).
-[[nodiscard]] inline bool positive(double x) { return x > 0.0 && std::isfinite(x); }
+[[nodiscard]] inline bool positive(double x) {
+  return x > 0.0 && std::isfinite(x);
+}
 
 }  // namespace handpose::detail

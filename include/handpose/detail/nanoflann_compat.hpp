@@ -63,7 +63,8 @@ class CollectWithin {
   [[nodiscard]] bool full() const { return true; }
   [[nodiscard]] bool empty() const { return out_->empty(); }
   bool addPoint(Distance dist, IndexType index) {  // NOLINT(readability-identifier-naming)
-    if (dist < bound_) out_->emplace_back(index, dist);
+    if (dist < bound_)
+      out_->emplace_back(index, dist);
     return true;
   }
   [[nodiscard]] Distance worstDist() const { return bound_; }  // NOLINT

@@ -43,7 +43,8 @@ class NnGrid {
   template <point_cloud Cloud>
   NnGrid(const Cloud& cloud, std::span<const std::uint32_t> ids) {
     const std::size_t n = ids.size();
-    if (n == 0) return;
+    if (n == 0)
+      return;
     std::vector<Point> local(n);
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
     Eigen::Vector3d hi = -lo;
@@ -61,7 +62,8 @@ class NnGrid {
       const double corners = (std::floor(extent.x() / cell) + 2.0) *
                              (std::floor(extent.y() / cell) + 2.0) *
                              (std::floor(extent.z() / cell) + 2.0);
-      if (corners <= max_corners) break;
+      if (corners <= max_corners)
+        break;
       cell *= std::cbrt(corners / max_corners) * 1.01;
     }
     origin_ = lo;
@@ -90,7 +92,8 @@ class NnGrid {
           static_cast<std::size_t>(cx));
       ++cell_start[key[i] + 1];
     }
-    for (std::size_t c = 0; c < cell_count; ++c) cell_start[c + 1] += cell_start[c];
+    for (std::size_t c = 0; c < cell_count; ++c)
+      cell_start[c + 1] += cell_start[c];
     std::vector<float> sx(n), sy(n), sz(n);
     std::vector<std::uint32_t> sid(n);
     {
@@ -111,7 +114,8 @@ class NnGrid {
                                      static_cast<std::size_t>(corners_[2]);
     start_.assign(corner_count + 1, 0);
     const auto run = [&](int x, int y, int z) -> std::pair<std::uint32_t, std::uint32_t> {
-      if (y < 0 || z < 0 || y >= cells_[1] || z >= cells_[2]) return {0, 0};
+      if (y < 0 || z < 0 || y >= cells_[1] || z >= cells_[2])
+        return {0, 0};
       const std::size_t row = (static_cast<std::size_t>(z) * static_cast<std::size_t>(cells_[1]) +
                                static_cast<std::size_t>(y)) *
                               static_cast<std::size_t>(cells_[0]);
@@ -145,7 +149,8 @@ class NnGrid {
           for (int d = 0; d < 4; ++d) {
             const auto [a, b] = run(x, y - (d & 1), z - (d >> 1));
             const std::uint32_t len = b - a;
-            if (len == 0) continue;
+            if (len == 0)
+              continue;
             std::memcpy(xs_.data() + slot, sx.data() + a, len * sizeof(float));
             std::memcpy(ys_.data() + slot, sy.data() + a, len * sizeof(float));
             std::memcpy(zs_.data() + slot, sz.data() + a, len * sizeof(float));
@@ -173,13 +178,14 @@ class NnGrid {
   /// Nearest point strictly closer than best_d2 (in/out, squared, grid-local units).
   /// On `found`, best_d2/best are updated only when a closer point exists.
   Outcome nearest_within(const Query& q, float& best_d2, Point& best) const {
-    if (ids_.empty()) return Outcome::found;
+    if (ids_.empty())
+      return Outcome::found;
     // The nearest corner and how far the query sits from it (<= c/2 inside the grid).
     const int kx = floor_int(q.x * inv_cell_ + 0.5f);
     const int ky = floor_int(q.y * inv_cell_ + 0.5f);
     const int kz = floor_int(q.z * inv_cell_ + 0.5f);
-    const bool inside = kx >= 0 && ky >= 0 && kz >= 0 && kx < corners_[0] && ky < corners_[1] &&
-                        kz < corners_[2];
+    const bool inside =
+        kx >= 0 && ky >= 0 && kz >= 0 && kx < corners_[0] && ky < corners_[1] && kz < corners_[2];
     if (inside) {
       // Scan the nearest corner's block first: it often holds a point within its reach even
       // when the bound passed in is loose, and then the answer is exact at once.
@@ -189,9 +195,11 @@ class NnGrid {
       const float reach = cell_ - off;  // the block holds every point within `reach` of q
       const std::size_t c = corner_index(kx, ky, kz);
       scan(q, start_[c], start_[c + 1], best_d2, best);
-      if (best_d2 <= reach * reach) return Outcome::found;
+      if (best_d2 <= reach * reach)
+        return Outcome::found;
     }
-    if (!(best_d2 < std::numeric_limits<float>::infinity())) return Outcome::too_wide;
+    if (!(best_d2 < std::numeric_limits<float>::infinity()))
+      return Outcome::too_wide;
     // A wider bound: the blocks of even corners tile space (corner 2b covers cells 2b-1, 2b).
     const int hx = block_of(q.x);
     const int hy = block_of(q.y);
@@ -202,10 +210,13 @@ class NnGrid {
       for (int R = 1; R <= max_seed_ring; R *= 2) {
         scan_blocks(q, hx - R, hx + R, hy - R, hy + R, hz - R, hz + R, best_d2, best);
         const float covered = static_cast<float>(2 * R - 1) * cell_;
-        if (best_d2 <= covered * covered) return Outcome::found;
-        if (best_d2 < std::numeric_limits<float>::infinity()) break;
+        if (best_d2 <= covered * covered)
+          return Outcome::found;
+        if (best_d2 < std::numeric_limits<float>::infinity())
+          break;
       }
-      if (!(best_d2 < std::numeric_limits<float>::infinity())) return Outcome::too_wide;
+      if (!(best_d2 < std::numeric_limits<float>::infinity()))
+        return Outcome::too_wide;
     }
     const float r = std::sqrt(best_d2);
     const int bx0 = block_of(q.x - r);
@@ -261,8 +272,8 @@ class NnGrid {
 
   // Scans the blocks in [x0, x1] x [y0, y1] x [z0, z1] (clipped to the grid) that can hold a
   // point closer than the current best.
-  void scan_blocks(const Query& q, int x0, int x1, int y0, int y1, int z0, int z1,
-                   float& best_d2, Point& best) const {
+  void scan_blocks(const Query& q, int x0, int x1, int y0, int y1, int z0, int z1, float& best_d2,
+                   Point& best) const {
     x0 = std::max(x0, 0);
     y0 = std::max(y0, 0);
     z0 = std::max(z0, 0);
@@ -271,15 +282,19 @@ class NnGrid {
     z1 = std::min(z1, last_block(2));
     for (int bz = z0; bz <= z1; ++bz) {
       const float dz = block_gap(q.z, bz);
-      if (dz * dz >= best_d2) continue;
+      if (dz * dz >= best_d2)
+        continue;
       for (int by = y0; by <= y1; ++by) {
         const float dy = block_gap(q.y, by);
-        if (dz * dz + dy * dy >= best_d2) continue;
+        if (dz * dz + dy * dy >= best_d2)
+          continue;
         for (int bx = x0; bx <= x1; ++bx) {
           const float dx = block_gap(q.x, bx);
-          if (dx * dx + dy * dy + dz * dz >= best_d2) continue;
+          if (dx * dx + dy * dy + dz * dz >= best_d2)
+            continue;
           const std::size_t c = corner_index(2 * bx, 2 * by, 2 * bz);
-          if (start_[c] != start_[c + 1]) scan(q, start_[c], start_[c + 1], best_d2, best);
+          if (start_[c] != start_[c + 1])
+            scan(q, start_[c], start_[c + 1], best_d2, best);
         }
       }
     }
@@ -351,8 +366,8 @@ class NnGrid {
     }
     std::int32_t best_slot = -1;
     for (int k = 0; k < 4; ++k) {
-      if (vmin[k] < best_d2 || (vmin[k] == best_d2 && slot[k] >= 0 && best_slot >= 0 &&
-                                slot[k] < best_slot)) {
+      if (vmin[k] < best_d2 ||
+          (vmin[k] == best_d2 && slot[k] >= 0 && best_slot >= 0 && slot[k] < best_slot)) {
         best_d2 = vmin[k];
         best_slot = slot[k];
       }

@@ -11,7 +11,8 @@ namespace handpose::detail {
 
 /// Number of workers for a num_threads parameter: 0 = all hardware threads, n = at most n.
 [[nodiscard]] inline std::size_t worker_count(int num_threads) {
-  if (num_threads > 0) return static_cast<std::size_t>(num_threads);
+  if (num_threads > 0)
+    return static_cast<std::size_t>(num_threads);
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
@@ -22,7 +23,8 @@ namespace handpose::detail {
 /// before it returns; with one worker nothing is spawned.
 template <class Fn>
 void for_each_block(std::size_t n, std::size_t block_size, int num_threads, const Fn& fn) {
-  if (n == 0) return;
+  if (n == 0)
+    return;
   const std::size_t blocks = (n + block_size - 1) / block_size;
   const auto run = [&](std::size_t first_block, std::size_t step) {
     for (std::size_t b = first_block; b < blocks; b += step) {
@@ -36,7 +38,8 @@ void for_each_block(std::size_t n, std::size_t block_size, int num_threads, cons
   }
   std::vector<std::jthread> pool;
   pool.reserve(workers - 1);
-  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(run, w, workers);
+  for (std::size_t w = 1; w < workers; ++w)
+    pool.emplace_back(run, w, workers);
   run(0, workers);
 }  // std::jthread joins on destruction
 

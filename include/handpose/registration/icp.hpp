@@ -43,8 +43,10 @@ struct IcpParams {
   int num_threads = 1;  ///< 0 = all cores; the result does not depend on it
 
   void validate() const {
-    if (max_iterations < 0) throw std::invalid_argument("IcpParams: max_iterations must be >= 0");
-    if (!(tolerance >= 0.0)) throw std::invalid_argument("IcpParams: tolerance must be >= 0");
+    if (max_iterations < 0)
+      throw std::invalid_argument("IcpParams: max_iterations must be >= 0");
+    if (!(tolerance >= 0.0))
+      throw std::invalid_argument("IcpParams: tolerance must be >= 0");
     if (!(max_correspondence_distance > 0.0)) {
       throw std::invalid_argument("IcpParams: max_correspondence_distance must be > 0");
     }
@@ -54,16 +56,17 @@ struct IcpParams {
     if (!(motion_tolerance >= 0.0)) {
       throw std::invalid_argument("IcpParams: motion_tolerance must be >= 0");
     }
-    if (num_threads < 0) throw std::invalid_argument("IcpParams: num_threads must be >= 0");
+    if (num_threads < 0)
+      throw std::invalid_argument("IcpParams: num_threads must be >= 0");
   }
 };
 
 /// Result of icp() and stochastic_icp().
 struct IcpResult {
   Eigen::Isometry3d T_target_source = Eigen::Isometry3d::Identity();  ///< model -> data
-  double rmse = std::numeric_limits<double>::infinity();  ///< [m] at T_target_source
-  double fitness = 0.0;  ///< share of finite model points with a correspondence at the end
-  int iterations = 0;    ///< closed-form updates applied
+  double rmse = std::numeric_limits<double>::infinity();              ///< [m] at T_target_source
+  double fitness = 0.0;    ///< share of finite model points with a correspondence at the end
+  int iterations = 0;      ///< closed-form updates applied
   bool converged = false;  ///< the stopping rule fired before max_iterations
   Status status = Status::too_few_points;
   std::size_t correspondences = 0;    ///< model points with a correspondence at the end
@@ -103,7 +106,8 @@ struct ModelPoints {
   /// queries touch neighbouring grid cells (cache locality); the order of the sums is the
   /// only thing it changes in the result.
   void sort_spatially() {
-    if (local.size() < 2) return;
+    if (local.size() < 2)
+      return;
     Eigen::Vector3d lo = local[0];
     Eigen::Vector3d hi = local[0];
     for (const auto& p : local) {
@@ -130,7 +134,8 @@ struct ModelPoints {
     }
     std::sort(keys.begin(), keys.end());  // ties by original index: deterministic
     std::vector<Eigen::Vector3d> sorted(local.size());
-    for (std::size_t i = 0; i < keys.size(); ++i) sorted[i] = local[keys[i].second];
+    for (std::size_t i = 0; i < keys.size(); ++i)
+      sorted[i] = local[keys[i].second];
     local.swap(sorted);
   }
 
@@ -138,15 +143,18 @@ struct ModelPoints {
   [[nodiscard]] ModelPoints every(std::size_t stride) const {
     ModelPoints m;
     m.local.reserve(local.size() / stride + 1);
-    for (std::size_t i = 0; i < local.size(); i += stride) m.local.push_back(local[i] + centroid);
+    for (std::size_t i = 0; i < local.size(); i += stride)
+      m.local.push_back(local[i] + centroid);
     m.recentre();
     return m;
   }
 
   void recentre() {
     centroid.setZero();
-    for (const auto& p : local) centroid += p;
-    if (!local.empty()) centroid /= static_cast<double>(local.size());
+    for (const auto& p : local)
+      centroid += p;
+    if (!local.empty())
+      centroid /= static_cast<double>(local.size());
     radius = 0.0;
     for (auto& p : local) {
       p -= centroid;
@@ -160,7 +168,7 @@ struct IcpWorkspace {
   std::vector<NnGrid::Point> match;  // current correspondence (grid-local) per model point
   std::vector<float> d2;             // its squared distance; +inf = none
   std::vector<std::uint8_t> changed;
-  std::vector<float> sorted;         // for trimming
+  std::vector<float> sorted;  // for trimming
   void reset(std::size_t n) {
     match.assign(n, NnGrid::Point{0.0f, 0.0f, 0.0f, std::numeric_limits<std::uint32_t>::max()});
     d2.assign(n, std::numeric_limits<float>::infinity());
@@ -218,13 +226,15 @@ template <point_cloud Data>
 class IcpEngine {
  public:
   explicit IcpEngine(const KdTree<Data>& tree) : tree_(&tree) {
-    if (!tree.empty()) grid_ = NnGrid(tree.cloud(), tree.indices());
+    if (!tree.empty())
+      grid_ = NnGrid(tree.cloud(), tree.indices());
   }
 
   [[nodiscard]] const KdTree<Data>& tree() const { return *tree_; }
   [[nodiscard]] Eigen::Vector3d data_centroid() const {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (const std::uint32_t id : tree_->indices()) c += point3d(tree_->cloud(), id);
+    for (const std::uint32_t id : tree_->indices())
+      c += point3d(tree_->cloud(), id);
     return tree_->empty() ? c : Eigen::Vector3d(c / static_cast<double>(tree_->indexed_count()));
   }
 
@@ -235,12 +245,12 @@ class IcpEngine {
     result.T_target_source = initial;
     result.skipped_nonfinite = model.skipped_nonfinite;
     const std::size_t n = model.local.size();
-    if (n < 3 || tree_->indexed_count() < 3) return result;  // too_few_points
+    if (n < 3 || tree_->indexed_count() < 3)
+      return result;  // too_few_points
     ws.reset(n);
     const double max_d = p.max_correspondence_distance;
-    const float max_d2 = std::isfinite(max_d)
-                             ? static_cast<float>(max_d * max_d * (1.0 + 1e-6))
-                             : std::numeric_limits<float>::infinity();
+    const float max_d2 = std::isfinite(max_d) ? static_cast<float>(max_d * max_d * (1.0 + 1e-6))
+                                              : std::numeric_limits<float>::infinity();
     Eigen::Isometry3d T = initial;
     double previous_rmse = std::numeric_limits<double>::quiet_NaN();
     double previous_motion = std::numeric_limits<double>::infinity();
@@ -276,10 +286,10 @@ class IcpEngine {
         any_changed = any_changed || ws.changed[i] != 0;
       }
       // Truncated mean square: a point without a correspondence counts at the maximum.
-      const double score = std::isfinite(max_d)
-                               ? (sum_d2 + static_cast<double>(n - count) * max_d * max_d) /
-                                     static_cast<double>(n)
-                               : sum_d2 / static_cast<double>(n);
+      const double score =
+          std::isfinite(max_d)
+              ? (sum_d2 + static_cast<double>(n - count) * max_d * max_d) / static_cast<double>(n)
+              : sum_d2 / static_cast<double>(n);
       if (extrapolated && !(score <= base_score)) {
         // The extrapolated pose is worse than where the plain step started: take the plain
         // step instead (ICP's monotone decrease is kept) and look again.
@@ -302,7 +312,8 @@ class IcpEngine {
         return result;
       }
       result.status = Status::ok;
-      if (pass == p.max_iterations) break;
+      if (pass == p.max_iterations)
+        break;
       if (p.tolerance > 0.0 && pass > 0) {
         if (!any_changed && streak == 0 && !reverted) {  // same pairs, plain step: fixed point
           result.converged = true;
@@ -325,7 +336,8 @@ class IcpEngine {
       if (p.trim_fraction > 0.0) {
         ws.sorted.clear();
         for (std::size_t i = 0; i < n; ++i) {
-          if (ws.d2[i] <= max_d2) ws.sorted.push_back(ws.d2[i]);
+          if (ws.d2[i] <= max_d2)
+            ws.sorted.push_back(ws.d2[i]);
         }
         const auto keep = static_cast<std::size_t>(
             std::ceil((1.0 - p.trim_fraction) * static_cast<double>(ws.sorted.size())));
@@ -348,8 +360,8 @@ class IcpEngine {
       }
       Eigen::Isometry3d next = Eigen::Isometry3d::Identity();
       next.linear() = fit.T_target_source.linear();
-      next.translation() = fit.T_target_source.translation() + grid_.origin() -
-                           next.linear() * model.centroid;
+      next.translation() =
+          fit.T_target_source.translation() + grid_.origin() - next.linear() * model.centroid;
       if (p.acceleration) {
         // Point-to-point ICP creeps along smooth surfaces in one direction with shrinking
         // steps. When two plain steps in a row point the same way (within accel_alignment in
@@ -359,7 +371,8 @@ class IcpEngine {
         // plain step if it got worse.
         const Vector6 step = step_vector(T, next, model);
         const double norms = step.norm() * previous_step.norm();
-        const bool aligned = norms > 0.0 && step.dot(previous_step) > std::cos(accel_alignment) * norms;
+        const bool aligned =
+            norms > 0.0 && step.dot(previous_step) > std::cos(accel_alignment) * norms;
         previous_step = step;
         streak = aligned ? std::min(streak + 1, 5) : 0;
         if (streak > 0) {
@@ -381,8 +394,8 @@ class IcpEngine {
   static constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
 
   // `hint` is the point's previous match, or a neighbour's; either only bounds the search.
-  void correspond(const Eigen::Vector3d& q_local, float max_d2, std::size_t i,
-                  NnGrid::Point hint, IcpWorkspace& ws) const {
+  void correspond(const Eigen::Vector3d& q_local, float max_d2, std::size_t i, NnGrid::Point hint,
+                  IcpWorkspace& ws) const {
     const NnGrid::Query q{static_cast<float>(q_local.x()), static_cast<float>(q_local.y()),
                           static_cast<float>(q_local.z())};
     NnGrid::Point best = hint;
@@ -395,7 +408,8 @@ class IcpEngine {
       best_d2 = dx * dx + dy * dy + dz * dz;
     }
     bool have = best_d2 <= max_d2;
-    if (!have) best_d2 = max_d2;
+    if (!have)
+      best_d2 = max_d2;
     // The grid only accepts points strictly closer than best_d2, so the previous match (or the
     // max-distance bound) stays unless something closer exists.
     const float before = best_d2;
@@ -479,9 +493,11 @@ template <point_cloud Model, point_cloud Data>
   const std::size_t n = point_count(model);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d p = point3d(model, i);
-    if (!is_finite_point(p)) continue;
+    if (!is_finite_point(p))
+      continue;
     const auto hit = data.nearest(T * p);
-    if (!hit) return std::numeric_limits<double>::infinity();
+    if (!hit)
+      return std::numeric_limits<double>::infinity();
     sum += hit->squared_distance;
     ++count;
   }
@@ -497,19 +513,25 @@ template <point_cloud Model, point_cloud Data>
   std::vector<double> p(rmses.size(), 0.0);
   std::size_t zeros = 0;
   for (const double e : rmses) {
-    if (!(e >= 0.0)) throw std::invalid_argument("model_probabilities: RMSE must be >= 0");
-    if (e == 0.0) ++zeros;
+    if (!(e >= 0.0))
+      throw std::invalid_argument("model_probabilities: RMSE must be >= 0");
+    if (e == 0.0)
+      ++zeros;
   }
   if (zeros > 0) {
     for (std::size_t i = 0; i < rmses.size(); ++i) {
-      if (rmses[i] == 0.0) p[i] = 1.0 / static_cast<double>(zeros);
+      if (rmses[i] == 0.0)
+        p[i] = 1.0 / static_cast<double>(zeros);
     }
     return p;
   }
   double sum = 0.0;
-  for (const double e : rmses) sum += 1.0 / e;  // 1 / inf = 0
-  if (!(sum > 0.0)) return p;
-  for (std::size_t i = 0; i < rmses.size(); ++i) p[i] = (1.0 / rmses[i]) / sum;
+  for (const double e : rmses)
+    sum += 1.0 / e;  // 1 / inf = 0
+  if (!(sum > 0.0))
+    return p;
+  for (std::size_t i = 0; i < rmses.size(); ++i)
+    p[i] = (1.0 / rmses[i]) / sum;
   return p;
 }
 

@@ -28,10 +28,10 @@ struct RigidParams {
 /// Result of estimate_rigid: target ~ scale * R * source + t.
 struct RigidFit {
   Eigen::Isometry3d T_target_source = Eigen::Isometry3d::Identity();  ///< rotation R, t
-  double scale = 1.0;             ///< 1 unless Scaling::uniform
-  double residual = 0.0;          ///< [m^2] sum of w |target - (s R source + t)|^2, closed form
-  double rmse = 0.0;              ///< [m] sqrt(residual / sum of weights)
-  std::size_t used_pairs = 0;     ///< finite pairs with a positive weight
+  double scale = 1.0;                                                 ///< 1 unless Scaling::uniform
+  double residual = 0.0;              ///< [m^2] sum of w |target - (s R source + t)|^2, closed form
+  double rmse = 0.0;                  ///< [m] sqrt(residual / sum of weights)
+  std::size_t used_pairs = 0;         ///< finite pairs with a positive weight
   std::size_t skipped_nonfinite = 0;  ///< pairs with a non-finite source or target point
   Status status = Status::too_few_points;
   [[nodiscard]] bool ok() const noexcept { return status == Status::ok; }
@@ -148,7 +148,8 @@ RigidFit estimate_rigid_impl(const Source& source, const Target& target, const W
       continue;
     }
     const double w = weight(i);
-    if (!(w > 0.0)) continue;
+    if (!(w > 0.0))
+      continue;
     if (!have_shift) {
       cs = s;
       ct = t;

@@ -23,9 +23,9 @@ namespace handpose {
 
 /// Parameters of the paper's stochastic ICP (Algorithm 1) and of what we add to it.
 struct StochasticIcpParams {
-  int restarts = 50;            ///< random perturbations of the model (paper: n = 50)
-  int restart_iterations = 10;  ///< ICP iterations per restart (paper: 10)
-  int refine_iterations = 30;   ///< ICP iterations refining the best restart (paper: 30)
+  int restarts = 50;               ///< random perturbations of the model (paper: n = 50)
+  int restart_iterations = 10;     ///< ICP iterations per restart (paper: 10)
+  int refine_iterations = 30;      ///< ICP iterations refining the best restart (paper: 30)
   double translation_sigma = 0.1;  ///< [m] sigma of the Gaussian offset s (paper: 0.1)
   double tolerance = 1e-5;         ///< relative RMSE change that stops an ICP run (paper: 1e-5)
   std::uint64_t seed = 0;          ///< same seed + input -> same result, every thread count
@@ -49,7 +49,8 @@ struct StochasticIcpParams {
   bool acceleration = true;
 
   void validate() const {
-    if (restarts < 1) throw std::invalid_argument("StochasticIcpParams: restarts must be >= 1");
+    if (restarts < 1)
+      throw std::invalid_argument("StochasticIcpParams: restarts must be >= 1");
     if (restart_iterations < 0) {
       throw std::invalid_argument("StochasticIcpParams: restart_iterations must be >= 0");
     }
@@ -92,27 +93,28 @@ namespace detail {
 /// Score of a restart: RMSE where a model point without a correspondence counts as being at
 /// max_correspondence_distance (plain RMSE when there is no maximum).
 [[nodiscard]] inline double restart_score(const IcpResult& r, double max_d) {
-  if (r.status != Status::ok) return std::numeric_limits<double>::infinity();
-  if (!std::isfinite(max_d)) return r.rmse;
+  if (r.status != Status::ok)
+    return std::numeric_limits<double>::infinity();
+  if (!std::isfinite(max_d))
+    return r.rmse;
   const double f = r.fitness;
   return std::sqrt(f * r.rmse * r.rmse + (1.0 - f) * max_d * max_d);
 }
 
 template <point_cloud Model, point_cloud Data>
 IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
-                              const StochasticIcpParams& params,
-                              const Eigen::Isometry3d* prior) {
+                              const StochasticIcpParams& params, const Eigen::Isometry3d* prior) {
   params.validate();
   const IcpEngine<Data> engine(data);
   const ModelPoints full = ModelPoints::from(model);
   IcpResult failed;
   failed.skipped_nonfinite = full.skipped_nonfinite;
-  if (full.local.size() < 3 || data.indexed_count() < 3) return failed;
+  if (full.local.size() < 3 || data.indexed_count() < 3)
+    return failed;
 
   const std::size_t cap = params.restart_model_points;
-  const std::size_t stride = cap > 0 && full.local.size() > cap
-                                 ? (full.local.size() + cap - 1) / cap
-                                 : 1;
+  const std::size_t stride =
+      cap > 0 && full.local.size() > cap ? (full.local.size() + cap - 1) / cap : 1;
   const ModelPoints coarse = stride > 1 ? full.every(stride) : ModelPoints{};
   const ModelPoints& restart_model = stride > 1 ? coarse : full;
 
@@ -120,7 +122,8 @@ IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
   // where the prior puts it; rotations are drawn about that centroid.
   const Eigen::Matrix3d R0 =
       prior ? Eigen::Matrix3d(prior->linear()) : Eigen::Matrix3d(Eigen::Matrix3d::Identity());
-  const Eigen::Vector3d c0 = prior ? Eigen::Vector3d(*prior * full.centroid) : engine.data_centroid();
+  const Eigen::Vector3d c0 =
+      prior ? Eigen::Vector3d(*prior * full.centroid) : engine.data_centroid();
 
   const auto restarts = static_cast<std::size_t>(params.restarts);
   std::vector<IcpResult> results(restarts);
@@ -132,26 +135,27 @@ IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
                          params.screen_iterations < params.restart_iterations;
   const int first_iterations = screening ? params.screen_iterations : params.restart_iterations;
   const IcpParams first_params = params.icp_params(first_iterations);
-  for_each_block(restarts, 1, params.num_threads, [&](std::size_t first, std::size_t last,
-                                                      std::size_t) {
-    IcpWorkspace ws;
-    for (std::size_t r = first; r < last; ++r) {
-      // One stream per restart: the draws do not depend on which thread runs it.
-      Rng rng(splitmix64(params.seed + r));
-      const Eigen::Matrix3d Rr = rng.rotation_within(params.max_rotation);
-      const double sx = rng.normal();
-      const double sy = rng.normal();
-      const double sz = rng.normal();
-      const Eigen::Vector3d s = params.translation_sigma * Eigen::Vector3d(sx, sy, sz);
-      Eigen::Isometry3d T0 = Eigen::Isometry3d::Identity();
-      T0.linear() = Rr * R0;
-      T0.translation() = c0 + s - T0.linear() * full.centroid;
-      results[r] = engine.run(restart_model, T0, first_params, ws);
-    }
-  });
+  for_each_block(
+      restarts, 1, params.num_threads, [&](std::size_t first, std::size_t last, std::size_t) {
+        IcpWorkspace ws;
+        for (std::size_t r = first; r < last; ++r) {
+          // One stream per restart: the draws do not depend on which thread runs it.
+          Rng rng(splitmix64(params.seed + r));
+          const Eigen::Matrix3d Rr = rng.rotation_within(params.max_rotation);
+          const double sx = rng.normal();
+          const double sy = rng.normal();
+          const double sz = rng.normal();
+          const Eigen::Vector3d s = params.translation_sigma * Eigen::Vector3d(sx, sy, sz);
+          Eigen::Isometry3d T0 = Eigen::Isometry3d::Identity();
+          T0.linear() = Rr * R0;
+          T0.translation() = c0 + s - T0.linear() * full.centroid;
+          results[r] = engine.run(restart_model, T0, first_params, ws);
+        }
+      });
   if (screening) {
     std::vector<std::size_t> order(restarts);
-    for (std::size_t r = 0; r < restarts; ++r) order[r] = r;
+    for (std::size_t r = 0; r < restarts; ++r)
+      order[r] = r;
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
       return restart_score(results[a], params.max_correspondence_distance) <
              restart_score(results[b], params.max_correspondence_distance);
@@ -161,15 +165,16 @@ IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
       results[order[k]].status = Status::too_few_points;  // dropped: never selected
     }
     const IcpParams rest = params.icp_params(params.restart_iterations - first_iterations);
-    for_each_block(kept, 1, params.num_threads, [&](std::size_t first, std::size_t last,
-                                                    std::size_t) {
-      IcpWorkspace ws;
-      for (std::size_t k = first; k < last; ++k) {
-        const std::size_t r = order[k];
-        if (results[r].status != Status::ok) continue;
-        results[r] = engine.run(restart_model, results[r].T_target_source, rest, ws);
-      }
-    });
+    for_each_block(kept, 1, params.num_threads,
+                   [&](std::size_t first, std::size_t last, std::size_t) {
+                     IcpWorkspace ws;
+                     for (std::size_t k = first; k < last; ++k) {
+                       const std::size_t r = order[k];
+                       if (results[r].status != Status::ok)
+                         continue;
+                       results[r] = engine.run(restart_model, results[r].T_target_source, rest, ws);
+                     }
+                   });
   }
   // The restart closest to the data; ties go to the lowest index.
   std::size_t best = 0;

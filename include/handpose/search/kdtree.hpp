@@ -28,7 +28,8 @@ namespace handpose {
 struct KdTreeParams {
   std::size_t max_leaf_size = 10;  ///< points per leaf; 10 is nanoflann's default
   void validate() const {
-    if (max_leaf_size == 0) throw std::invalid_argument("KdTreeParams: max_leaf_size must be > 0");
+    if (max_leaf_size == 0)
+      throw std::invalid_argument("KdTreeParams: max_leaf_size must be > 0");
   }
 };
 
@@ -75,7 +76,8 @@ class KdTree {
   template <class Derived>
   [[nodiscard]] std::optional<Neighbor> nearest(const Eigen::MatrixBase<Derived>& query) const {
     std::array<Neighbor, 1> out;
-    if (knn(query, out) == 0) return std::nullopt;
+    if (knn(query, out) == 0)
+      return std::nullopt;
     return out[0];
   }
 
@@ -87,13 +89,16 @@ class KdTree {
       throw std::invalid_argument("KdTree::nearest: max_distance must be >= 0");
     }
     const auto q = to_query(query);
-    if (!q || empty()) return std::nullopt;
+    if (!q || empty())
+      return std::nullopt;
     detail::BoundedNearest<scalar> result(inflated_squared(max_distance));
     impl_->index().findNeighbors(result, q->data(), detail::nanoflann_search_params());
-    if (result.empty()) return std::nullopt;
+    if (result.empty())
+      return std::nullopt;
     const std::uint32_t id = impl_->ids[result.index()];
     const double d2 = squared_distance_to(*q, id);
-    if (!(d2 <= max_distance * max_distance)) return std::nullopt;
+    if (!(d2 <= max_distance * max_distance))
+      return std::nullopt;
     return Neighbor{id, d2};
   }
 
@@ -104,7 +109,8 @@ class KdTree {
   std::size_t knn(const Eigen::MatrixBase<Derived>& query, std::span<Neighbor> out) const {
     const auto q = to_query(query);
     const std::size_t k = std::min(out.size(), indexed_count());
-    if (!q || k == 0) return 0;
+    if (!q || k == 0)
+      return 0;
     thread_local std::vector<std::uint32_t> idx;
     thread_local std::vector<scalar> dist;
     idx.resize(k);
@@ -126,10 +132,12 @@ class KdTree {
   template <class Derived>
   void radius(const Eigen::MatrixBase<Derived>& query, double radius,
               std::vector<Neighbor>& out) const {
-    if (!(radius >= 0.0)) throw std::invalid_argument("KdTree::radius: radius must be >= 0");
+    if (!(radius >= 0.0))
+      throw std::invalid_argument("KdTree::radius: radius must be >= 0");
     out.clear();
     const auto q = to_query(query);
-    if (!q || empty()) return;
+    if (!q || empty())
+      return;
     thread_local std::vector<std::pair<std::uint32_t, scalar>> found;
     found.clear();
     detail::CollectWithin<scalar> result(inflated_squared(radius), found);
@@ -138,7 +146,8 @@ class KdTree {
     for (const auto& [slot, unused] : found) {
       const std::uint32_t id = impl_->ids[slot];
       const double d2 = squared_distance_to(*q, id);
-      if (d2 <= r2) out.push_back(Neighbor{id, d2});
+      if (d2 <= r2)
+        out.push_back(Neighbor{id, d2});
     }
     std::sort(out.begin(), out.end(), closer);
   }
@@ -173,7 +182,8 @@ class KdTree {
           adaptor{&c, &ids, ids.empty() || ids.back() + 1 == ids.size()},
           tree(3, adaptor,
                nanoflann::KDTreeSingleIndexAdaptorParams(
-                   p.max_leaf_size, nanoflann::KDTreeSingleIndexAdaptorFlags::SkipInitialBuildIndex)) {}
+                   p.max_leaf_size,
+                   nanoflann::KDTreeSingleIndexAdaptorFlags::SkipInitialBuildIndex)) {}
     const Tree& index() {
       std::call_once(built, [this] { tree.buildIndex(); });
       return tree;
@@ -203,7 +213,8 @@ class KdTree {
     std::vector<std::uint32_t> ids;
     ids.reserve(n);
     for (std::size_t i = 0; i < n; ++i) {
-      if (is_finite_point(point_at(cloud, i))) ids.push_back(static_cast<std::uint32_t>(i));
+      if (is_finite_point(point_at(cloud, i)))
+        ids.push_back(static_cast<std::uint32_t>(i));
     }
     return ids;
   }
@@ -219,7 +230,8 @@ class KdTree {
                                     " is out of range for a cloud of " + std::to_string(n) +
                                     " points");
       }
-      if (is_finite_point(point_at(cloud, i))) ids.push_back(i);
+      if (is_finite_point(point_at(cloud, i)))
+        ids.push_back(i);
     }
     std::sort(ids.begin(), ids.end());
     ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
@@ -239,10 +251,10 @@ class KdTree {
                   "KdTree: a query is a 3-vector");
     const Eigen::Vector3d d(static_cast<double>(q(0)), static_cast<double>(q(1)),
                             static_cast<double>(q(2)));
-    const Query out{{static_cast<scalar>(d.x()), static_cast<scalar>(d.y()),
-                     static_cast<scalar>(d.z())},
-                    d};
-    if (!is_finite_point(out.a)) return std::nullopt;
+    const Query out{
+        {static_cast<scalar>(d.x()), static_cast<scalar>(d.y()), static_cast<scalar>(d.z())}, d};
+    if (!is_finite_point(out.a))
+      return std::nullopt;
     return out;
   }
 
