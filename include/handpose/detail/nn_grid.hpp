@@ -67,6 +67,8 @@ class NnGrid {
       cell *= std::cbrt(corners / max_corners) * 1.01;
     }
     origin_ = lo;
+    extent_ = {static_cast<float>(hi.x() - lo.x()), static_cast<float>(hi.y() - lo.y()),
+               static_cast<float>(hi.z() - lo.z())};
     cell_ = static_cast<float>(cell);
     inv_cell_ = 1.0f / cell_;
     cells_ = {static_cast<int>(extent.x() / cell) + 1, static_cast<int>(extent.y() / cell) + 1,
@@ -198,38 +200,36 @@ class NnGrid {
       if (best_d2 <= reach * reach)
         return Outcome::found;
     }
-    if (!(best_d2 < std::numeric_limits<float>::infinity()))
-      return Outcome::too_wide;
     // A wider bound: the blocks of even corners tile space (corner 2b covers cells 2b-1, 2b).
     const int hx = block_of(q.x);
     const int hy = block_of(q.y);
     const int hz = block_of(q.z);
-    if (!(best_d2 < std::numeric_limits<float>::infinity())) {
-      // No candidate yet: grow a cube of blocks around the query's block until it holds one
-      // (a cube of radius R blocks contains the ball of radius (2R - 1) c around the query).
-      for (int R = 1; R <= max_seed_ring; R *= 2) {
-        scan_blocks(q, hx - R, hx + R, hy - R, hy + R, hz - R, hz + R, best_d2, best);
-        const float covered = static_cast<float>(2 * R - 1) * cell_;
-        if (best_d2 <= covered * covered)
-          return Outcome::found;
-        if (best_d2 < std::numeric_limits<float>::infinity())
-          break;
-      }
-      if (!(best_d2 < std::numeric_limits<float>::infinity()))
-        return Outcome::too_wide;
-    }
     const float r = std::sqrt(best_d2);
-    const int bx0 = block_of(q.x - r);
-    const int bx1 = block_of(q.x + r);
-    const int by0 = block_of(q.y - r);
-    const int by1 = block_of(q.y + r);
-    const int bz0 = block_of(q.z - r);
-    const int bz1 = block_of(q.z + r);
-    if (bx1 - bx0 > 2 * max_ring || by1 - by0 > 2 * max_ring || bz1 - bz0 > 2 * max_ring) {
-      return Outcome::too_wide;
+    if (std::isfinite(r) && block_of(q.x + r) - block_of(q.x - r) <= 2 * max_ring &&
+        block_of(q.y + r) - block_of(q.y - r) <= 2 * max_ring &&
+        block_of(q.z + r) - block_of(q.z - r) <= 2 * max_ring) {
+      scan_blocks(q, block_of(q.x - r), block_of(q.x + r), block_of(q.y - r), block_of(q.y + r),
+                  block_of(q.z - r), block_of(q.z + r), best_d2, best);
+      return Outcome::found;
     }
-    scan_blocks(q, bx0, bx1, by0, by1, bz0, bz1, best_d2, best);
-    return Outcome::found;
+    // No candidate, or a loose one: grow a cube of blocks around the query's block until the
+    // best point found lies inside the ball the cube contains (a cube of radius R blocks holds
+    // the ball of radius (2R - 1) c around the query); the loose bound still prunes. A query
+    // farther than that from every point's bounding box goes to the kd-tree at once.
+    const float widest = static_cast<float>(2 * max_seed_ring - 1) * cell_;
+    const auto outside = [](float v, float hi) { return v < 0.0f ? -v : (v > hi ? v - hi : 0.0f); };
+    const float ox = outside(q.x, extent_[0]);
+    const float oy = outside(q.y, extent_[1]);
+    const float oz = outside(q.z, extent_[2]);
+    if (ox * ox + oy * oy + oz * oz > widest * widest)
+      return Outcome::too_wide;
+    for (int R = 1; R <= max_seed_ring; R *= 2) {
+      scan_blocks(q, hx - R, hx + R, hy - R, hy + R, hz - R, hz + R, best_d2, best);
+      const float covered = static_cast<float>(2 * R - 1) * cell_;
+      if (best_d2 <= covered * covered)
+        return Outcome::found;
+    }
+    return Outcome::too_wide;
   }
 
  private:
@@ -264,11 +264,11 @@ class NnGrid {
 
   // Cells are this many typical spacings wide; a wide query may visit this many blocks.
   static constexpr double cells_per_spacing = 3.0;
-  // A query with no candidate grows its search to max_seed_ring blocks, a bounded one to
-  // max_ring; beyond either the kd-tree answers (far points: a stochastic restart's start).
+  // A bound within max_ring blocks is searched directly; otherwise the search grows a cube up
+  // to max_seed_ring blocks; beyond that the kd-tree answers (far points: a restart's start).
   static constexpr int max_seed_ring = 4;
   static constexpr int max_ring = 4;
-  static constexpr std::uint32_t pad = 4;
+  static constexpr std::uint32_t pad = 8;  // points per scan step, and far sentinels
 
   // Scans the blocks in [x0, x1] x [y0, y1] x [z0, z1] (clipped to the grid) that can hold a
   // point closer than the current best.
@@ -331,7 +331,7 @@ class NnGrid {
     return v < lo ? lo - v : (v > hi ? v - hi : 0.0f);
   }
 
-  // Scans slots [first, last) four at a time. Reading past `last` into the next block is
+  // Scans slots [first, last) eight at a time. Reading past `last` into the next block is
   // harmless: those are real points, and a real point can only be a correct, closer
   // candidate; the arrays end with `pad` far sentinels. The fixed-width body becomes SIMD;
   // the index is looked for only when a group holds a new minimum.
@@ -348,22 +348,39 @@ class NnGrid {
     const v4f qx = {q.x, q.x, q.x, q.x};
     const v4f qy = {q.y, q.y, q.y, q.y};
     const v4f qz = {q.z, q.z, q.z, q.z};
-    v4f vmin = {best_d2, best_d2, best_d2, best_d2};
+    // Two independent accumulators (8 points a step) halve the loop-carried dependency.
+    v4f vmin0 = {best_d2, best_d2, best_d2, best_d2};
+    v4f vmin1 = vmin0;
     const auto f = static_cast<std::int32_t>(first);
-    v4i slot = {-1, -1, -1, -1};
-    v4i cur = {f, f + 1, f + 2, f + 3};
-    const v4i step = {4, 4, 4, 4};
-    for (std::uint32_t a = first; a < last; a += pad) {
-      const v4f dx = load(xs_.data() + a) - qx;
-      const v4f dy = load(ys_.data() + a) - qy;
-      const v4f dz = load(zs_.data() + a) - qz;
-      const v4f d2 = dx * dx + dy * dy + dz * dz;
+    v4i slot0 = {-1, -1, -1, -1};
+    v4i slot1 = slot0;
+    v4i cur0 = {f, f + 1, f + 2, f + 3};
+    v4i cur1 = {f + 4, f + 5, f + 6, f + 7};
+    const v4i step = {8, 8, 8, 8};
+    const auto update = [](v4f d2, v4i cur, v4f& vmin, v4i& slot) {
       const v4i lt = d2 < vmin;  // all ones where closer
       vmin = reinterpret_cast<v4f>((reinterpret_cast<v4i>(d2) & lt) |
                                    (reinterpret_cast<v4i>(vmin) & ~lt));
       slot = (cur & lt) | (slot & ~lt);
-      cur += step;
+    };
+    for (std::uint32_t a = first; a < last; a += pad) {
+      const v4f dx0 = load(xs_.data() + a) - qx;
+      const v4f dy0 = load(ys_.data() + a) - qy;
+      const v4f dz0 = load(zs_.data() + a) - qz;
+      const v4f dx1 = load(xs_.data() + a + 4) - qx;
+      const v4f dy1 = load(ys_.data() + a + 4) - qy;
+      const v4f dz1 = load(zs_.data() + a + 4) - qz;
+      update(dx0 * dx0 + dy0 * dy0 + dz0 * dz0, cur0, vmin0, slot0);
+      update(dx1 * dx1 + dy1 * dy1 + dz1 * dz1, cur1, vmin1, slot1);
+      cur0 += step;
+      cur1 += step;
     }
+    // Merge the two: per lane the closer, and on a tie the lower slot.
+    const v4i take1 =
+        (vmin1 < vmin0) | ((vmin1 == vmin0) & (slot1 >= 0) & ((slot0 < 0) | (slot1 < slot0)));
+    const v4f vmin = reinterpret_cast<v4f>((reinterpret_cast<v4i>(vmin1) & take1) |
+                                           (reinterpret_cast<v4i>(vmin0) & ~take1));
+    const v4i slot = (slot1 & take1) | (slot0 & ~take1);
     std::int32_t best_slot = -1;
     for (int k = 0; k < 4; ++k) {
       if (vmin[k] < best_d2 ||
@@ -382,6 +399,7 @@ class NnGrid {
   float cell_ = 1.0f;
   float inv_cell_ = 1.0f;
   std::array<int, 3> cells_{0, 0, 0};
+  std::array<float, 3> extent_{0.0f, 0.0f, 0.0f};  // bounding box of the points, grid-local
   std::array<int, 3> corners_{0, 0, 0};
   std::vector<std::uint32_t> start_;  // corner k's block holds slots [start_[k], start_[k + 1])
   std::vector<float> xs_, ys_, zs_;   // grid-local coordinates, by slot
