@@ -24,11 +24,12 @@ namespace handpose::detail {
 /// of its cell's corners).
 ///
 /// A query at q lies within c/2 of its nearest corner on every axis, so that corner's block
-/// holds every point within c/2 of q: a query whose bound (the previous correspondence moved
-/// with the model) is below that scans one contiguous run of points, with no per-cell work.
-/// Larger bounds visit the blocks of even corners, which tile space; past a few of those the
-/// caller asks the kd-tree with the same bound. Points are stored relative to the grid origin,
-/// so precision does not depend on where the cloud sits.
+/// holds every point within c/2 of q: a query whose answer lies that close (the common case
+/// once ICP is under way) scans one contiguous run of points, with no per-cell work. A larger
+/// bound (the previous correspondence moved with the model) visits the blocks of even corners,
+/// which tile space; a query with no bound, or a loose one, grows a cube of such blocks; only
+/// a query far off every point is left to the kd-tree. Points are stored relative to the grid
+/// origin, so precision does not depend on where the cloud sits.
 class NnGrid {
  public:
   struct Point {
