@@ -180,7 +180,10 @@ class NnGrid {
 
   /// Nearest point strictly closer than best_d2 (in/out, squared, grid-local units).
   /// On `found`, best_d2/best are updated only when a closer point exists.
-  Outcome nearest_within(const Query& q, float& best_d2, Point& best) const {
+  /// `seed_ring` caps the growing cube (in blocks) before the kd-tree is asked: small when the
+  /// kd-tree index exists anyway, larger when asking it would mean building it.
+  Outcome nearest_within(const Query& q, float& best_d2, Point& best,
+                         int seed_ring = max_seed_ring) const {
     if (ids_.empty())
       return Outcome::found;
     // The nearest corner and how far the query sits from it (<= c/2 inside the grid).
@@ -206,9 +209,10 @@ class NnGrid {
     const int hy = block_of(q.y);
     const int hz = block_of(q.z);
     const float r = std::sqrt(best_d2);
-    if (std::isfinite(r) && block_of(q.x + r) - block_of(q.x - r) <= 2 * max_ring &&
-        block_of(q.y + r) - block_of(q.y - r) <= 2 * max_ring &&
-        block_of(q.z + r) - block_of(q.z - r) <= 2 * max_ring) {
+    const int span = 2 * std::min(max_ring, 2 * seed_ring);
+    if (std::isfinite(r) && block_of(q.x + r) - block_of(q.x - r) <= span &&
+        block_of(q.y + r) - block_of(q.y - r) <= span &&
+        block_of(q.z + r) - block_of(q.z - r) <= span) {
       scan_blocks(q, block_of(q.x - r), block_of(q.x + r), block_of(q.y - r), block_of(q.y + r),
                   block_of(q.z - r), block_of(q.z + r), best_d2, best);
       return Outcome::found;
@@ -217,15 +221,18 @@ class NnGrid {
     // best point found lies inside the ball the cube contains (a cube of radius R blocks holds
     // the ball of radius (2R - 1) c around the query); the loose bound still prunes. A query
     // farther than that from every point's bounding box goes to the kd-tree at once.
-    const float widest = static_cast<float>(2 * max_seed_ring - 1) * cell_;
+    const float widest = static_cast<float>(2 * seed_ring - 1) * cell_;
     const auto outside = [](float v, float hi) { return v < 0.0f ? -v : (v > hi ? v - hi : 0.0f); };
     const float ox = outside(q.x, extent_[0]);
     const float oy = outside(q.y, extent_[1]);
     const float oz = outside(q.z, extent_[2]);
     if (ox * ox + oy * oy + oz * oz > widest * widest)
       return Outcome::too_wide;
-    for (int R = 1; R <= max_seed_ring; R *= 2) {
-      scan_blocks(q, hx - R, hx + R, hy - R, hy + R, hz - R, hz + R, best_d2, best);
+    int inner = -1;  // the cube already scanned: radius `inner` blocks (none yet)
+    for (int R = 1; R <= seed_ring; R *= 2) {
+      scan_blocks(q, hx - R, hx + R, hy - R, hy + R, hz - R, hz + R, best_d2, best, hx, hy, hz,
+                  inner);
+      inner = R;
       const float covered = static_cast<float>(2 * R - 1) * cell_;
       if (best_d2 <= covered * covered)
         return Outcome::found;
@@ -265,16 +272,17 @@ class NnGrid {
 
   // Cells are this many typical spacings wide; a wide query may visit this many blocks.
   static constexpr double cells_per_spacing = 3.0;
-  // A bound within max_ring blocks is searched directly; otherwise the search grows a cube up
-  // to max_seed_ring blocks; beyond that the kd-tree answers (far points: a restart's start).
+  // A bound within max_ring blocks (and 2 seed_ring) is searched directly; otherwise the search
+  // grows a cube up to seed_ring blocks; beyond that the kd-tree answers.
   static constexpr int max_seed_ring = 4;
   static constexpr int max_ring = 4;
   static constexpr std::uint32_t pad = 8;  // points per scan step, and far sentinels
 
   // Scans the blocks in [x0, x1] x [y0, y1] x [z0, z1] (clipped to the grid) that can hold a
-  // point closer than the current best.
+  // point closer than the current best, leaving out the cube of radius `skip` blocks around
+  // block (cx, cy, cz) when skip >= 0 (already scanned by a smaller cube).
   void scan_blocks(const Query& q, int x0, int x1, int y0, int y1, int z0, int z1, float& best_d2,
-                   Point& best) const {
+                   Point& best, int cx = 0, int cy = 0, int cz = 0, int skip = -1) const {
     x0 = std::max(x0, 0);
     y0 = std::max(y0, 0);
     z0 = std::max(z0, 0);
@@ -289,7 +297,12 @@ class NnGrid {
         const float dy = block_gap(q.y, by);
         if (dz * dz + dy * dy >= best_d2)
           continue;
+        const bool row_inside = skip >= 0 && std::abs(by - cy) <= skip && std::abs(bz - cz) <= skip;
         for (int bx = x0; bx <= x1; ++bx) {
+          if (row_inside && std::abs(bx - cx) <= skip) {
+            bx = cx + skip;  // jump over the scanned cube
+            continue;
+          }
           const float dx = block_gap(q.x, bx);
           if (dx * dx + dy * dy + dz * dz >= best_d2)
             continue;

@@ -231,6 +231,10 @@ class IcpEngine {
   }
 
   [[nodiscard]] const KdTree<Data>& tree() const { return *tree_; }
+
+  /// Far queries go to the kd-tree sooner: for callers that will need its index anyway (the
+  /// random restarts of stochastic ICP start far from the data).
+  void prefer_tree_for_far_points() { seed_ring_ = 1; }
   [[nodiscard]] Eigen::Vector3d data_centroid() const {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     for (const std::uint32_t id : tree_->indices())
@@ -413,7 +417,7 @@ class IcpEngine {
     // The grid only accepts points strictly closer than best_d2, so the previous match (or the
     // max-distance bound) stays unless something closer exists.
     const float before = best_d2;
-    if (grid_.nearest_within(q, best_d2, best) == NnGrid::Outcome::too_wide) {
+    if (grid_.nearest_within(q, best_d2, best, seed_ring_) == NnGrid::Outcome::too_wide) {
       const Eigen::Vector3d world = q_local + grid_.origin();
       const auto hit = std::isfinite(before)
                            ? tree_->nearest(world, std::sqrt(static_cast<double>(before)))
@@ -444,6 +448,7 @@ class IcpEngine {
 
   const KdTree<Data>* tree_;
   NnGrid grid_;
+  int seed_ring_ = 4;
 };
 
 }  // namespace detail

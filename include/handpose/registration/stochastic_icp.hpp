@@ -105,7 +105,8 @@ template <point_cloud Model, point_cloud Data>
 IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
                               const StochasticIcpParams& params, const Eigen::Isometry3d* prior) {
   params.validate();
-  const IcpEngine<Data> engine(data);
+  IcpEngine<Data> engine(data);
+  engine.prefer_tree_for_far_points();
   const ModelPoints full = ModelPoints::from(model);
   IcpResult failed;
   failed.skipped_nonfinite = full.skipped_nonfinite;
