@@ -35,8 +35,9 @@ struct StochasticIcpParams {
   /// [m] as in IcpParams; also caps a missing correspondence's contribution to the score.
   double max_correspondence_distance = std::numeric_limits<double>::infinity();
   /// Restarts register a subsample of at most this many model points (coarse to fine); the
-  /// refinement uses every point. 0 = every point everywhere (the paper exactly).
-  std::size_t restart_model_points = 400;
+  /// refinement uses every point. 0 = every point everywhere (the paper exactly). On the
+  /// benchmark surface 250 recovers 97 and 99 of two sets of 100 trials, 300 100 and 99, 200 96.
+  std::size_t restart_model_points = 250;
   double motion_tolerance = 1e-5;  ///< [m] as in IcpParams
   /// Screening: all restarts run screen_iterations, and only the keep_restarts closest to the
   /// data go on to restart_iterations (hopeless ones are dropped early). 0 = keep every one,
