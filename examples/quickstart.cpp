@@ -16,15 +16,14 @@
 int main() {
   // 1. Two clouds: any point_cloud type works; here std::vector<Eigen::Vector3f>.
   std::vector<Eigen::Vector3f> model;
-  for (int i = 0; i < 60; ++i) {
-    for (int j = 0; j < 35; ++j) {
-      const double x = -0.09 + 0.003 * i;
-      const double y = -0.05 + 0.003 * j;
-      // A curved, asymmetric patch the size of a hand: a bump on a twisted saddle.
-      const double z = 0.03 * std::exp(-((x - 0.03) * (x - 0.03) + y * y) / 0.0015) + 0.4 * x * y +
-                       0.3 * x * x - 0.2 * y * y;
-      model.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
-    }
+  handpose::Rng rng(1);  // seeded: the same cloud on every platform
+  for (int i = 0; i < 2000; ++i) {
+    const double x = -0.09 + 0.18 * rng.unit();  // one draw per statement
+    const double y = -0.05 + 0.10 * rng.unit();
+    // A curved, asymmetric patch the size of a hand: a bump on a twisted saddle.
+    const double z = 0.03 * std::exp(-((x - 0.03) * (x - 0.03) + y * y) / 0.0015) + 0.4 * x * y +
+                     0.3 * x * x - 0.2 * y * y;
+    model.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
   }
   Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
   truth.linear() = Eigen::AngleAxisd(100.0 * std::numbers::pi / 180.0,
