@@ -23,9 +23,4 @@ inline constexpr double rank_tolerance = 1e-9;
   return std::atan2(s, c);
 }
 
-/// Validation helper: true for a finite x > 0 (NaN fails).
-[[nodiscard]] inline bool positive(double x) {
-  return x > 0.0 && std::isfinite(x);
-}
-
 }  // namespace handpose::detail

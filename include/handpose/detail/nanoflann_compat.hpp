@@ -41,7 +41,6 @@ class BoundedNearest {
   [[nodiscard]] Distance worstDist() const { return worst_; }  // NOLINT
   void sort() {}
   [[nodiscard]] IndexType index() const { return index_; }
-  [[nodiscard]] Distance squared_distance() const { return worst_; }
 
  private:
   Distance worst_;

@@ -127,42 +127,39 @@ class NnGrid {
       return {cell_start[row + static_cast<std::size_t>(lo_cell)],
               cell_start[row + static_cast<std::size_t>(hi_cell) + 1]};
     };
-    std::uint32_t total = 0;
-    for (int z = 0; z < corners_[2]; ++z) {
-      for (int y = 0; y < corners_[1]; ++y) {
-        for (int x = 0; x < corners_[0]; ++x) {
-          for (int d = 0; d < 4; ++d) {
-            const auto [a, b] = run(x, y - (d & 1), z - (d >> 1));
-            total += b - a;
+    // Visits every corner in storage order with the runs of its block.
+    const auto for_each_run = [&](const auto& fn) {
+      for (int z = 0; z < corners_[2]; ++z) {
+        for (int y = 0; y < corners_[1]; ++y) {
+          for (int x = 0; x < corners_[0]; ++x) {
+            for (int d = 0; d < 4; ++d) {
+              const auto [a, b] = run(x, y - (d & 1), z - (d >> 1));
+              fn(corner_index(x, y, z), a, b);
+            }
           }
-          start_[corner_index(x, y, z) + 1] = total;
         }
       }
-    }
-    // `pad` sentinels at the end keep the four-wide scan in bounds; they never win.
+    };
+    std::uint32_t total = 0;
+    for_each_run([&](std::size_t corner, std::uint32_t a, std::uint32_t b) {
+      total += b - a;
+      start_[corner + 1] = total;
+    });
+    // `pad` far sentinels at the end keep the eight-wide scan in bounds; they never win.
     constexpr float far = 3.0e18f;
     xs_.assign(total + pad, far);
     ys_.assign(total + pad, far);
     zs_.assign(total + pad, far);
     ids_.assign(total, 0);
     std::uint32_t slot = 0;
-    for (int z = 0; z < corners_[2]; ++z) {
-      for (int y = 0; y < corners_[1]; ++y) {
-        for (int x = 0; x < corners_[0]; ++x) {
-          for (int d = 0; d < 4; ++d) {
-            const auto [a, b] = run(x, y - (d & 1), z - (d >> 1));
-            const std::uint32_t len = b - a;
-            if (len == 0)
-              continue;
-            std::memcpy(xs_.data() + slot, sx.data() + a, len * sizeof(float));
-            std::memcpy(ys_.data() + slot, sy.data() + a, len * sizeof(float));
-            std::memcpy(zs_.data() + slot, sz.data() + a, len * sizeof(float));
-            std::memcpy(ids_.data() + slot, sid.data() + a, len * sizeof(std::uint32_t));
-            slot += len;
-          }
-        }
-      }
-    }
+    for_each_run([&](std::size_t, std::uint32_t a, std::uint32_t b) {
+      const std::uint32_t len = b - a;
+      std::memcpy(xs_.data() + slot, sx.data() + a, len * sizeof(float));
+      std::memcpy(ys_.data() + slot, sy.data() + a, len * sizeof(float));
+      std::memcpy(zs_.data() + slot, sz.data() + a, len * sizeof(float));
+      std::memcpy(ids_.data() + slot, sid.data() + a, len * sizeof(std::uint32_t));
+      slot += len;
+    });
   }
 
   [[nodiscard]] bool empty() const noexcept { return ids_.empty(); }

@@ -230,8 +230,6 @@ class IcpEngine {
       grid_ = NnGrid(tree.cloud(), tree.indices());
   }
 
-  [[nodiscard]] const KdTree<Data>& tree() const { return *tree_; }
-
   /// Far queries go to the kd-tree sooner: for callers that will need its index anyway (the
   /// random restarts of stochastic ICP start far from the data).
   void prefer_tree_for_far_points() { seed_ring_ = 1; }
