@@ -16,7 +16,30 @@
 #include <Eigen/Core>
 #include <handpose/cloud/concept.hpp>
 
+// x86-64 builds for the baseline ISA also carry an AVX2 scan, chosen at run time.
+#if !defined(HANDPOSE_NN_GRID_DISPATCH)
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(__AVX2__)
+#define HANDPOSE_NN_GRID_DISPATCH 1
+#else
+#define HANDPOSE_NN_GRID_DISPATCH 0
+#endif
+#endif
+
 namespace handpose::detail {
+
+// GCC/Clang vector extensions: W float lanes (SSE2 or NEON for 4, AVX2 for 8).
+template <int W>
+struct NnGridLanes;
+template <>
+struct NnGridLanes<4> {
+  using f = float __attribute__((vector_size(16)));
+  using i = std::int32_t __attribute__((vector_size(16)));
+};
+template <>
+struct NnGridLanes<8> {
+  using f = float __attribute__((vector_size(32)));
+  using i = std::int32_t __attribute__((vector_size(32)));
+};
 
 /// An exact bounded nearest-neighbour structure for the many queries of ICP: a dense voxel grid
 /// of cell size c over a float copy of the points, in which every cell corner owns a block,
@@ -41,8 +64,15 @@ class NnGrid {
 
   /// Builds over cloud[ids] (all finite). Cells are a few typical point spacings wide, the
   /// spacing estimated from how many cells of a coarse grid the points occupy.
+  /// `wide` = false keeps the baseline scan even on a CPU with AVX2 (tests compare the two).
   template <point_cloud Cloud>
-  NnGrid(const Cloud& cloud, std::span<const std::uint32_t> ids) {
+  NnGrid(const Cloud& cloud, std::span<const std::uint32_t> ids, bool wide = true) {
+#if HANDPOSE_NN_GRID_DISPATCH
+    __builtin_cpu_init();
+    wide_ = wide && __builtin_cpu_supports("avx2");
+#else
+    (void)wide;
+#endif
     const std::size_t n = ids.size();
     if (n == 0)
       return;
@@ -97,17 +127,11 @@ class NnGrid {
     }
     for (std::size_t c = 0; c < cell_count; ++c)
       cell_start[c + 1] += cell_start[c];
-    std::vector<float> sx(n), sy(n), sz(n);
-    std::vector<std::uint32_t> sid(n);
+    std::vector<Point> sorted(n);
     {
       std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
-      for (std::size_t i = 0; i < n; ++i) {
-        const std::uint32_t j = fill[key[i]]++;
-        sx[j] = local[i].x;
-        sy[j] = local[i].y;
-        sz[j] = local[i].z;
-        sid[j] = local[i].id;
-      }
+      for (std::size_t i = 0; i < n; ++i)
+        sorted[fill[key[i]]++] = local[i];
     }
     // 2. Every corner's block: the cells (x-1..x, y-1..y, z-1..z). Cells x-1 and x of one
     //    (y, z) row are contiguous in the sorted order, so a block is 4 runs, copied in corner
@@ -153,17 +177,22 @@ class NnGrid {
     ids_.assign(total, 0);
     std::uint32_t slot = 0;
     for_each_run([&](std::size_t, std::uint32_t a, std::uint32_t b) {
-      const std::uint32_t len = b - a;
-      std::memcpy(xs_.data() + slot, sx.data() + a, len * sizeof(float));
-      std::memcpy(ys_.data() + slot, sy.data() + a, len * sizeof(float));
-      std::memcpy(zs_.data() + slot, sz.data() + a, len * sizeof(float));
-      std::memcpy(ids_.data() + slot, sid.data() + a, len * sizeof(std::uint32_t));
-      slot += len;
+      for (std::uint32_t k = a; k < b; ++k, ++slot) {  // runs are short: no memcpy calls
+        const Point& pt = sorted[k];
+        xs_[slot] = pt.x;
+        ys_[slot] = pt.y;
+        zs_[slot] = pt.z;
+        ids_[slot] = pt.id;
+      }
     });
   }
 
-  [[nodiscard]] bool empty() const noexcept { return ids_.empty(); }
-  [[nodiscard]] const Eigen::Vector3d& origin() const noexcept { return origin_; }
+  [[nodiscard]] bool empty() const noexcept {
+    return ids_.empty();
+  }
+  [[nodiscard]] const Eigen::Vector3d& origin() const noexcept {
+    return origin_;
+  }
 
   /// Query in grid-local coordinates (point - origin()), in float.
   struct Query {
@@ -273,7 +302,12 @@ class NnGrid {
   // grows a cube up to seed_ring blocks; beyond that the kd-tree answers.
   static constexpr int max_seed_ring = 4;
   static constexpr int max_ring = 4;
-  static constexpr std::uint32_t pad = 8;  // points per scan step, and far sentinels
+#if defined(__AVX2__)
+  static constexpr int simd_lanes = 8;
+#else
+  static constexpr int simd_lanes = 4;
+#endif
+  static constexpr std::uint32_t pad = 16;  // points per scan step (at most), and far sentinels
 
   // Scans the blocks in [x0, x1] x [y0, y1] x [z0, z1] (clipped to the grid) that can hold a
   // point closer than the current best, leaving out the cube of radius `skip` blocks around
@@ -332,7 +366,9 @@ class NnGrid {
     return {0, sx, sy, sx + sy, sz, sz + sx, sz + sy, sz + sx + sy};
   }
   // Block b (the even corner 2b) spans [(2b - 1) c, (2b + 1) c) along an axis.
-  [[nodiscard]] int block_of(float v) const { return floor_int((v * inv_cell_ + 1.0f) * 0.5f); }
+  [[nodiscard]] int block_of(float v) const {
+    return floor_int((v * inv_cell_ + 1.0f) * 0.5f);
+  }
   [[nodiscard]] int last_block(int axis) const {
     return (corners_[static_cast<std::size_t>(axis)] - 1) / 2;
   }
@@ -342,62 +378,74 @@ class NnGrid {
     return v < lo ? lo - v : (v > hi ? v - hi : 0.0f);
   }
 
-  // Scans slots [first, last) eight at a time. Reading past `last` into the next block is
-  // harmless: those are real points, and a real point can only be a correct, closer
-  // candidate; the arrays end with `pad` far sentinels. The fixed-width body becomes SIMD;
-  // the index is looked for only when a group holds a new minimum.
+  // Scans slots [first, last) `2 W` at a time (W lanes, two accumulators). Reading past `last`
+  // into the next block is harmless: those are real points, and a real point can only be a
+  // correct, closer candidate; the arrays end with `pad` far sentinels. The index is looked for
+  // only at the end, from the lane minima; ties go to the lowest slot.
   void scan(const Query& q, std::uint32_t first, std::uint32_t last, float& best_d2,
             Point& best) const {
-    // GCC/Clang vector extensions: four lanes on every target (SSE2 on x86-64, NEON on ARM).
-    using v4f = float __attribute__((vector_size(16)));
-    using v4i = std::int32_t __attribute__((vector_size(16)));
-    const auto load = [](const float* p) {
-      v4f v;
-      std::memcpy(&v, p, sizeof v);
-      return v;
-    };
-    const v4f qx = {q.x, q.x, q.x, q.x};
-    const v4f qy = {q.y, q.y, q.y, q.y};
-    const v4f qz = {q.z, q.z, q.z, q.z};
-    // Two independent accumulators (8 points a step) halve the loop-carried dependency.
-    v4f vmin0 = {best_d2, best_d2, best_d2, best_d2};
-    v4f vmin1 = vmin0;
-    const auto f = static_cast<std::int32_t>(first);
-    v4i slot0 = {-1, -1, -1, -1};
-    v4i slot1 = slot0;
-    v4i cur0 = {f, f + 1, f + 2, f + 3};
-    v4i cur1 = {f + 4, f + 5, f + 6, f + 7};
-    const v4i step = {8, 8, 8, 8};
-    const auto update = [](v4f d2, v4i cur, v4f& vmin, v4i& slot) {
-      const v4i lt = d2 < vmin;  // all ones where closer
-      vmin = reinterpret_cast<v4f>((reinterpret_cast<v4i>(d2) & lt) |
-                                   (reinterpret_cast<v4i>(vmin) & ~lt));
-      slot = (cur & lt) | (slot & ~lt);
-    };
-    for (std::uint32_t a = first; a < last; a += pad) {
-      const v4f dx0 = load(xs_.data() + a) - qx;
-      const v4f dy0 = load(ys_.data() + a) - qy;
-      const v4f dz0 = load(zs_.data() + a) - qz;
-      const v4f dx1 = load(xs_.data() + a + 4) - qx;
-      const v4f dy1 = load(ys_.data() + a + 4) - qy;
-      const v4f dz1 = load(zs_.data() + a + 4) - qz;
-      update(dx0 * dx0 + dy0 * dy0 + dz0 * dz0, cur0, vmin0, slot0);
-      update(dx1 * dx1 + dy1 * dy1 + dz1 * dz1, cur1, vmin1, slot1);
-      cur0 += step;
-      cur1 += step;
+#if HANDPOSE_NN_GRID_DISPATCH
+    if (wide_) {
+      scan_avx2(q, first, last, best_d2, best);
+      return;
     }
-    // Merge the two: per lane the closer, and on a tie the lower slot.
-    const v4i take1 =
-        (vmin1 < vmin0) | ((vmin1 == vmin0) & (slot1 >= 0) & ((slot0 < 0) | (slot1 < slot0)));
-    const v4f vmin = reinterpret_cast<v4f>((reinterpret_cast<v4i>(vmin1) & take1) |
-                                           (reinterpret_cast<v4i>(vmin0) & ~take1));
-    const v4i slot = (slot1 & take1) | (slot0 & ~take1);
+#endif
+    scan_lanes<simd_lanes>(q, first, last, best_d2, best);
+  }
+
+#if HANDPOSE_NN_GRID_DISPATCH
+  // The same scan compiled for AVX2 (8 lanes), chosen at run time when the CPU has it: the
+  // library itself is built for the baseline ISA.
+  __attribute__((target("avx2"), noinline)) void scan_avx2(const Query& q, std::uint32_t first,
+                                                           std::uint32_t last, float& best_d2,
+                                                           Point& best) const {
+    scan_lanes<8>(q, first, last, best_d2, best);
+  }
+#endif
+
+  template <int W>
+  [[gnu::always_inline]] inline void scan_lanes(const Query& q, std::uint32_t first,
+                                                std::uint32_t last, float& best_d2,
+                                                Point& best) const {
+    using vf = typename NnGridLanes<W>::f;
+    using vi = typename NnGridLanes<W>::i;
+    static constexpr std::int32_t iota[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+    vi lane;
+    std::memcpy(&lane, iota, sizeof lane);
+    const vf qx = vf{} + q.x;  // broadcasts
+    const vf qy = vf{} + q.y;
+    const vf qz = vf{} + q.z;
+    vf vmin[2] = {vf{} + best_d2, vf{} + best_d2};
+    vi slot[2] = {vi{} - 1, vi{} - 1};
+    vi cur[2] = {lane + static_cast<std::int32_t>(first),
+                 lane + static_cast<std::int32_t>(first + W)};
+    const vi step = vi{} + 2 * W;
+    for (std::uint32_t a = first; a < last; a += 2 * W) {
+      for (int h = 0; h < 2; ++h) {
+        vf x, y, z;
+        std::memcpy(&x, xs_.data() + a + static_cast<std::uint32_t>(h * W), sizeof x);
+        std::memcpy(&y, ys_.data() + a + static_cast<std::uint32_t>(h * W), sizeof y);
+        std::memcpy(&z, zs_.data() + a + static_cast<std::uint32_t>(h * W), sizeof z);
+        x -= qx;
+        y -= qy;
+        z -= qz;
+        const vf d2 = x * x + y * y + z * z;
+        const vi lt = d2 < vmin[h];  // all ones where closer
+        vmin[h] = reinterpret_cast<vf>((reinterpret_cast<vi>(d2) & lt) |
+                                       (reinterpret_cast<vi>(vmin[h]) & ~lt));
+        slot[h] = (cur[h] & lt) | (slot[h] & ~lt);
+        cur[h] += step;
+      }
+    }
     std::int32_t best_slot = -1;
-    for (int k = 0; k < 4; ++k) {
-      if (vmin[k] < best_d2 ||
-          (vmin[k] == best_d2 && slot[k] >= 0 && best_slot >= 0 && slot[k] < best_slot)) {
-        best_d2 = vmin[k];
-        best_slot = slot[k];
+    for (int h = 0; h < 2; ++h) {
+      for (int k = 0; k < W; ++k) {
+        const float v = vmin[h][k];
+        const std::int32_t sl = slot[h][k];
+        if (sl >= 0 && (v < best_d2 || (v == best_d2 && best_slot >= 0 && sl < best_slot))) {
+          best_d2 = v;
+          best_slot = sl;
+        }
       }
     }
     if (best_slot >= 0) {
@@ -409,6 +457,7 @@ class NnGrid {
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   float cell_ = 1.0f;
   float inv_cell_ = 1.0f;
+  bool wide_ = false;  // scan with AVX2
   std::array<int, 3> cells_{0, 0, 0};
   std::array<float, 3> extent_{0.0f, 0.0f, 0.0f};  // bounding box of the points, grid-local
   std::array<int, 3> corners_{0, 0, 0};
