@@ -9,3 +9,4 @@
 #include <handpose/core/version.hpp>
 #include <handpose/registration.hpp>
 #include <handpose/search.hpp>
+#include <handpose/segmentation.hpp>

@@ -8,7 +8,7 @@
 #include <support/catch.hpp>
 #include <support/clouds.hpp>
 #include <support/data.hpp>
-#include <support/pcd_ascii.hpp>
+#include <support/pcd.hpp>
 #include <support/registration_data.hpp>
 
 using handpose::icp;
@@ -159,8 +159,8 @@ TEST_CASE("max correspondence distance and trimming handle partial overlap", "[i
 }
 
 TEST_CASE("icp reproduces PCL's bunny regression (bun0 -> bun4)", "[icp][real]") {
-  const auto source = ht::read_ascii_pcd(ht::real_data("pcl_test/bun0.pcd"));
-  const auto target = ht::read_ascii_pcd(ht::real_data("pcl_test/bun4.pcd"));
+  const auto source = ht::read_pcd(ht::real_data("pcl_test/bun0.pcd"));
+  const auto target = ht::read_pcd(ht::real_data("pcl_test/bun4.pcd"));
   REQUIRE(source.points.size() == 397);
   REQUIRE(target.points.size() == 361);
   const KdTree tree(target.points);

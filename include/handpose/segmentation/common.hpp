@@ -1,0 +1,184 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <numeric>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <handpose/cloud/concept.hpp>
+#include <handpose/core/status.hpp>
+
+namespace handpose {
+
+/// A partition of the input points into clusters (cluster_dbscan, euclidean_clusters, kmeans).
+///
+/// `labels` has one entry per input point: per point of the cloud, or, for the overloads that
+/// take an index subset, per entry of the subset (labels[k] belongs to cloud point indices[k]).
+/// Clusters are numbered 0 .. cluster_count - 1 by size, largest first; clusters of equal size
+/// by their smallest input position. -1 is noise (and every non-finite point).
+struct Clustering {
+  std::vector<std::int32_t> labels;        ///< cluster id per input point, -1 = noise
+  std::int32_t cluster_count = 0;          ///< number of clusters
+  std::vector<std::uint32_t> sizes;        ///< points per cluster (descending)
+  std::vector<Eigen::Vector3d> centroids;  ///< [m] mean of each cluster's points
+  std::size_t skipped_nonfinite = 0;       ///< non-finite input points (labelled -1)
+  int iterations = 0;                      ///< kmeans: Lloyd iterations run
+  Status status = Status::too_few_points;  ///< too_few_points: no finite input point
+  [[nodiscard]] bool ok() const noexcept { return status == Status::ok; }
+};
+
+/// The members of every cluster as cloud indices (positions in the input when `indices` is
+/// empty, else indices[position]), in ascending input order.
+[[nodiscard]] inline std::vector<std::vector<std::uint32_t>> cluster_members(
+    const Clustering& c, std::span<const std::uint32_t> indices = {}) {
+  if (!indices.empty() && indices.size() != c.labels.size()) {
+    throw std::invalid_argument("cluster_members: indices must have one entry per label");
+  }
+  std::vector<std::vector<std::uint32_t>> out(static_cast<std::size_t>(c.cluster_count));
+  for (std::size_t k = 0; k < out.size() && k < c.sizes.size(); ++k)
+    out[k].reserve(c.sizes[k]);
+  for (std::size_t i = 0; i < c.labels.size(); ++i) {
+    const std::int32_t l = c.labels[i];
+    if (l >= 0) {
+      out[static_cast<std::size_t>(l)].push_back(indices.empty() ? static_cast<std::uint32_t>(i)
+                                                                 : indices[i]);
+    }
+  }
+  return out;
+}
+
+/// A 0/1 mask of n entries with ones at `indices` (an organised cloud's inliers as an image).
+[[nodiscard]] inline std::vector<std::uint8_t> index_mask(std::span<const std::uint32_t> indices,
+                                                          std::size_t n) {
+  std::vector<std::uint8_t> mask(n, 0);
+  for (const std::uint32_t i : indices) {
+    if (i >= n)
+      throw std::invalid_argument("index_mask: index " + std::to_string(i) + " >= n");
+    mask[i] = 1;
+  }
+  return mask;
+}
+
+namespace detail {
+
+/// The finite points of an input (a whole cloud, or cloud[indices]) as cloud indices, with
+/// their positions in the input; checks the indices.
+struct FiniteInput {
+  std::vector<std::uint32_t> ids;        ///< cloud index of each finite input point
+  std::vector<std::uint32_t> positions;  ///< its position in the input (empty: = ids)
+  std::size_t input_size = 0;
+  std::size_t skipped_nonfinite = 0;
+
+  [[nodiscard]] std::uint32_t position(std::size_t k) const {
+    return positions.empty() ? ids[k] : positions[k];
+  }
+
+  template <point_cloud Cloud>
+  static FiniteInput of(const Cloud& cloud, const char* who) {
+    FiniteInput f;
+    const std::size_t n = point_count(cloud);
+    if (n > std::numeric_limits<std::uint32_t>::max()) {
+      throw std::invalid_argument(std::string(who) +
+                                  ": clouds of more than 2^32 - 1 points are not supported");
+    }
+    f.input_size = n;
+    f.ids.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (is_finite_point(point_at(cloud, i))) {
+        f.ids.push_back(static_cast<std::uint32_t>(i));
+      }
+    }
+    f.skipped_nonfinite = n - f.ids.size();
+    return f;
+  }
+
+  template <point_cloud Cloud>
+  static FiniteInput of(const Cloud& cloud, std::span<const std::uint32_t> indices,
+                        const char* who) {
+    FiniteInput f;
+    const std::size_t n = point_count(cloud);
+    if (indices.size() > std::numeric_limits<std::uint32_t>::max()) {
+      throw std::invalid_argument(std::string(who) + ": too many indices");
+    }
+    f.input_size = indices.size();
+    f.ids.reserve(indices.size());
+    f.positions.reserve(indices.size());
+    for (std::size_t k = 0; k < indices.size(); ++k) {
+      const std::uint32_t i = indices[k];
+      if (i >= n) {
+        throw std::invalid_argument(std::string(who) + ": index " + std::to_string(i) +
+                                    " is out of range for a cloud of " + std::to_string(n) +
+                                    " points");
+      }
+      if (is_finite_point(point_at(cloud, i))) {
+        f.ids.push_back(i);
+        f.positions.push_back(static_cast<std::uint32_t>(k));
+      }
+    }
+    f.skipped_nonfinite = indices.size() - f.ids.size();
+    return f;
+  }
+};
+
+/// Turns component labels (any ids >= 0, -1 = noise) per input position into the Clustering
+/// convention: ids by size, descending, ties by the smallest position; sizes and centroids.
+template <point_cloud Cloud>
+void finish_clustering(Clustering& c, const Cloud& cloud, const FiniteInput& in) {
+  const std::size_t n = c.labels.size();
+  std::int32_t max_label = -1;
+  for (const std::int32_t l : c.labels)
+    max_label = std::max(max_label, l);
+  const auto m = static_cast<std::size_t>(max_label + 1);
+  std::vector<std::uint32_t> size(m, 0);
+  std::vector<std::uint32_t> first(m, std::numeric_limits<std::uint32_t>::max());
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t l = c.labels[i];
+    if (l < 0)
+      continue;
+    const auto li = static_cast<std::size_t>(l);
+    if (size[li]++ == 0)
+      first[li] = static_cast<std::uint32_t>(i);
+  }
+  std::vector<std::uint32_t> order;
+  for (std::size_t l = 0; l < m; ++l) {
+    if (size[l] > 0)
+      order.push_back(static_cast<std::uint32_t>(l));
+  }
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return size[a] != size[b] ? size[a] > size[b] : first[a] < first[b];
+  });
+  std::vector<std::int32_t> rename(m, -1);
+  for (std::size_t k = 0; k < order.size(); ++k)
+    rename[order[k]] = static_cast<std::int32_t>(k);
+  for (auto& l : c.labels) {
+    if (l >= 0)
+      l = rename[static_cast<std::size_t>(l)];
+  }
+  c.cluster_count = static_cast<std::int32_t>(order.size());
+  c.sizes.resize(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k)
+    c.sizes[k] = size[order[k]];
+  // Centroids, shifted by a reference point against cancellation far from the origin.
+  c.centroids.assign(order.size(), Eigen::Vector3d::Zero());
+  const Eigen::Vector3d ref = in.ids.empty() ? Eigen::Vector3d::Zero() : point3d(cloud, in.ids[0]);
+  for (std::size_t k = 0; k < in.ids.size(); ++k) {
+    const std::int32_t l = c.labels[in.position(k)];
+    if (l >= 0)
+      c.centroids[static_cast<std::size_t>(l)] += point3d(cloud, in.ids[k]) - ref;
+  }
+  for (std::size_t k = 0; k < order.size(); ++k)
+    c.centroids[k] = c.centroids[k] / static_cast<double>(c.sizes[k]) + ref;
+  c.skipped_nonfinite = in.skipped_nonfinite;
+  c.status = in.ids.empty() ? Status::too_few_points : Status::ok;
+}
+
+}  // namespace detail
+}  // namespace handpose

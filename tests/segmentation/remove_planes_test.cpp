@@ -1,0 +1,110 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <algorithm>
+#include <vector>
+
+#include <handpose/segmentation.hpp>
+#include <support/catch.hpp>
+#include <support/scenes.hpp>
+
+using handpose::remove_planes;
+using handpose::RemovePlanesParams;
+using handpose::Status;
+namespace ht = handpose::test;
+
+namespace {
+
+// The VGA scene at QVGA (320 x 240): a wall at 2 m, a table, a hand and arm at 1.8 m.
+const ht::Scene& scene() {
+  static const ht::Scene s = ht::render(
+      ht::vga_scene_parts(), 21, {},
+      {.width = 320, .height = 240, .fx = 287.9, .fy = 287.9, .cx = 159.5, .cy = 119.5});
+  return s;
+}
+
+double share_remaining(const std::vector<std::uint32_t>& remaining, ht::Part part) {
+  const auto& s = scene();
+  std::size_t total = 0, left = 0;
+  std::vector<std::uint8_t> in(s.points.size(), 0);
+  for (const auto i : remaining)
+    in[i] = 1;
+  for (std::size_t i = 0; i < s.points.size(); ++i) {
+    if (s.parts[i] == part) {
+      ++total;
+      left += in[i];
+    }
+  }
+  REQUIRE(total > 0);
+  return static_cast<double>(left) / static_cast<double>(total);
+}
+
+}  // namespace
+
+TEST_CASE("remove_planes peels off the wall and the table and keeps the hand", "[segmentation]") {
+  const auto& s = scene();
+  const auto r = remove_planes(s.points, {.ransac = {.distance_threshold = 0.025}});
+  REQUIRE(r.ok());
+  REQUIRE(r.planes.size() == 2);
+  CHECK(share_remaining(r.remaining, ht::Part::wall) < 0.01);
+  CHECK(share_remaining(r.remaining, ht::Part::table) < 0.01);
+  CHECK(share_remaining(r.remaining, ht::Part::hand) > 0.99);
+  CHECK(share_remaining(r.remaining, ht::Part::arm) > 0.99);
+  // The wall first (the larger), then the table (its normal along y).
+  CHECK(std::abs(r.planes[0].plane[2]) > 0.95);
+  CHECK(std::abs(r.planes[1].plane[1]) > 0.99);
+  // remaining: ascending, finite, disjoint from every removed plane's inliers.
+  CHECK(std::is_sorted(r.remaining.begin(), r.remaining.end()));
+  std::vector<std::uint8_t> mark(s.points.size(), 0);
+  for (const auto& p : r.planes) {
+    for (const auto i : p.inliers) {
+      CHECK(mark[i] == 0);
+      mark[i] = 1;
+    }
+  }
+  std::size_t finite = 0;
+  for (const auto& p : s.points)
+    finite += handpose::is_finite_point(p) ? 1 : 0;
+  for (const auto i : r.remaining) {
+    REQUIRE(mark[i] == 0);
+    REQUIRE(handpose::is_finite_point(s.points[i]));
+  }
+  CHECK(r.remaining.size() + r.planes[0].inliers.size() + r.planes[1].inliers.size() == finite);
+  CHECK(r.skipped_nonfinite == s.points.size() - finite);
+}
+
+TEST_CASE("remove_planes stops when a plane is too small", "[segmentation]") {
+  const auto& s = scene();
+  // The table holds about a fifth of the frame: with min_share 0.3 only the wall goes.
+  const auto r = remove_planes(s.points, {.ransac = {.distance_threshold = 0.025},
+                                          .max_planes = 3,
+                                          .min_share = 0.3});
+  REQUIRE(r.planes.size() == 1);
+  CHECK(share_remaining(r.remaining, ht::Part::table) > 0.99);
+  const auto none = remove_planes(s.points, {.max_planes = 0});
+  std::size_t finite = 0;
+  for (const auto& p : s.points)
+    finite += handpose::is_finite_point(p) ? 1 : 0;
+  CHECK(none.planes.empty());
+  CHECK(none.remaining.size() == finite);
+  const auto big = remove_planes(s.points, {.min_inliers = s.points.size()});
+  CHECK(big.planes.empty());
+}
+
+TEST_CASE("remove_planes on an index subset keeps its order; bad input", "[segmentation]") {
+  const auto& s = scene();
+  std::vector<std::uint32_t> idx;
+  for (std::uint32_t i = static_cast<std::uint32_t>(s.points.size()); i-- > 0;)
+    idx.push_back(i);  // descending
+  const auto r = remove_planes(s.points, idx, {.ransac = {.distance_threshold = 0.025}});
+  REQUIRE(r.planes.size() == 2);
+  CHECK(std::is_sorted(r.remaining.rbegin(), r.remaining.rend()));  // the input's order
+  CHECK(share_remaining(r.remaining, ht::Part::hand) > 0.99);
+
+  const std::vector<Eigen::Vector3f> empty;
+  CHECK(remove_planes(empty).status == Status::too_few_points);
+  CHECK_THROWS_WITH(remove_planes(empty, {.max_planes = -1}), Contains("max_planes"));
+  CHECK_THROWS_WITH(remove_planes(empty, {.min_share = 2.0}), Contains("min_share"));
+  CHECK_THROWS_WITH(remove_planes(empty, {.ransac = {.distance_threshold = -1.0}}),
+                    Contains("distance_threshold"));
+  const std::vector<std::uint32_t> bad{1};
+  CHECK_THROWS_WITH(remove_planes(empty, bad), Contains("out of range"));
+}
