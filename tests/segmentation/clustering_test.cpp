@@ -24,21 +24,6 @@ namespace {
 
 const float nan_f = std::numeric_limits<float>::quiet_NaN();
 
-// Gaussian blobs plus uniform noise.
-std::vector<Eigen::Vector3f> blobs(std::uint64_t seed, std::size_t per_blob, int count,
-                                   double sigma, std::size_t noise, double extent = 0.3) {
-  handpose::Rng rng(seed);
-  std::vector<Eigen::Vector3f> pts;
-  for (int b = 0; b < count; ++b) {
-    const Eigen::Vector3d c = ht::uniform_point(rng, extent * 0.7);
-    for (std::size_t i = 0; i < per_blob; ++i)
-      pts.push_back((c + ht::gaussian_vector(rng, sigma)).cast<float>());
-  }
-  for (std::size_t i = 0; i < noise; ++i)
-    pts.push_back(ht::uniform_point(rng, extent).cast<float>());
-  return pts;
-}
-
 double d2(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
   const double dx = static_cast<double>(a.x()) - b.x();
   const double dy = static_cast<double>(a.y()) - b.y();
@@ -154,7 +139,7 @@ TEST_CASE("cluster_dbscan equals the definition on random clouds with noise",
           "[segmentation]") {
   const auto seed = GENERATE(1u, 2u, 3u, 4u, 5u, 6u);
   const auto min_points = GENERATE(std::size_t{4}, std::size_t{10});
-  auto pts = blobs(seed, 300, 4, 0.02, 400);
+  auto pts = ht::blobs(seed, 300, 4, 0.02, 400);
   for (std::size_t i = 0; i < pts.size(); i += 97)
     pts[i] = Eigen::Vector3f(nan_f, nan_f, nan_f);
   const double eps = 0.012;
@@ -178,7 +163,7 @@ TEST_CASE("cluster_dbscan equals the definition on random clouds with noise",
 
 TEST_CASE("cluster_dbscan: min_points 1, duplicates, and eps on the boundary", "[segmentation]") {
   SECTION("min_points = 1: every point is core, clusters are components") {
-    const auto pts = blobs(7, 200, 3, 0.01, 300);
+    const auto pts = ht::blobs(7, 200, 3, 0.01, 300);
     const auto c = cluster_dbscan(pts, {.eps = 0.01, .min_points = 1});
     check_against(pts, c, brute_dbscan(pts, 0.01, 1));
     CHECK(std::none_of(c.labels.begin(), c.labels.end(), [](auto l) { return l < 0; }));
@@ -228,7 +213,7 @@ TEST_CASE("cluster_dbscan: min_points 1, duplicates, and eps on the boundary", "
 
 TEST_CASE("cluster_dbscan: threads, index subsets, empty and hole-only clouds",
           "[segmentation][threads]") {
-  const auto pts = blobs(11, 3000, 5, 0.03, 3000, 0.5);
+  const auto pts = ht::blobs(11, 3000, 5, 0.03, 3000, 0.5);
   const auto one = cluster_dbscan(pts, {.eps = 0.015, .min_points = 8});
   for (const int t : {2, 3, 0}) {
     const auto other = cluster_dbscan(pts, {.eps = 0.015, .min_points = 8, .num_threads = t});
@@ -288,7 +273,7 @@ TEST_CASE("cluster_dbscan: a huge extent for eps (the coarse grid) is still exac
 
 TEST_CASE("euclidean_clusters: components within the tolerance, sizes filtered",
           "[segmentation]") {
-  const auto pts = blobs(5, 150, 6, 0.01, 200);
+  const auto pts = ht::blobs(5, 150, 6, 0.01, 200);
   const auto all = handpose::euclidean_clusters(pts, {.tolerance = 0.01});
   check_against(pts, all, brute_dbscan(pts, 0.01, 1));
   check_clustering(pts, all);

@@ -79,6 +79,22 @@ inline Eigen::Isometry3d perturbation(Rng& rng, double angle, double distance) {
   return T;
 }
 
+/// `count` Gaussian blobs of `per_blob` points (centres uniform in 0.7 x the half extent)
+/// plus `noise` points uniform in the cube of half extent `extent`: the clustering data.
+inline std::vector<Eigen::Vector3f> blobs(std::uint64_t seed, std::size_t per_blob, int count,
+                                   double sigma, std::size_t noise, double extent = 0.3) {
+  handpose::Rng rng(seed);
+  std::vector<Eigen::Vector3f> pts;
+  for (int b = 0; b < count; ++b) {
+    const Eigen::Vector3d c = uniform_point(rng, extent * 0.7);
+    for (std::size_t i = 0; i < per_blob; ++i)
+      pts.push_back((c + gaussian_vector(rng, sigma)).cast<float>());
+  }
+  for (std::size_t i = 0; i < noise; ++i)
+    pts.push_back(uniform_point(rng, extent).cast<float>());
+  return pts;
+}
+
 /// Height of the "hand-sized smooth surface" at (x, y) [m]: a patch of 18 x 10 cm with two
 /// bumps of different size and a twist, so that it has no symmetry ICP could confuse.
 inline double hand_surface_height(double x, double y) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <span>
 #include <vector>
@@ -80,6 +81,16 @@ class EpsGrid {
           static_cast<std::int64_t>(std::floor((hi[a] - lo[a]) / side_)) + 1;
     }
     origin_ = lo;
+    dy2_ = (dims_[1] + 1) / 2;
+    // Cells whose gap is g cells on the axes (sum of squares) can hold points within eps
+    // when g side^2 <= eps^2 (with a margin for rounding in the cell assignment).
+    for (std::size_t g = 0; g < gap_ok_.size(); ++g)
+      gap_ok_[g] = static_cast<double>(g) * side_ * side_ <= eps * eps * (1.0 + 1e-9);
+    // Float squared distances are off by at most ~4 ulp of the coordinates times the
+    // distance: a float result this close to eps^2 is decided again in double.
+    eps2_ = eps * eps;
+    feps2_ = static_cast<float>(eps2_);
+    band_ = static_cast<float>(1e-6 * eps * (extent + eps) + 1e-6 * eps2_);
     // Sort by cell key (z, y, x), x fastest.
     std::vector<std::uint64_t> keys(n);
     std::vector<std::uint32_t> order(n);
@@ -92,34 +103,159 @@ class EpsGrid {
     x_.resize(n);
     y_.resize(n);
     z_.resize(n);
+    // Float copies relative to the origin, padded with far points to whole lanes.
+    fx_.assign(n + lanes, 3.0e18f);
+    fy_.assign(n + lanes, 3.0e18f);
+    fz_.assign(n + lanes, 3.0e18f);
     for (std::size_t s = 0; s < n; ++s) {
       const Eigen::Vector3d p = point3d(cloud, ids[order[s]]);
       x_[s] = p.x();
       y_[s] = p.y();
       z_[s] = p.z();
+      fx_[s] = static_cast<float>(p.x() - lo.x());
+      fy_[s] = static_cast<float>(p.y() - lo.y());
+      fz_[s] = static_cast<float>(p.z() - lo.z());
       if (s == 0 || keys[s] != keys[s - 1]) {
         cell_key_.push_back(keys[s]);
         cell_start_.push_back(static_cast<std::uint32_t>(s));
+        cell_x_.push_back(static_cast<std::int32_t>(coord(p.x(), 0)));
+        cell_y_.push_back(static_cast<std::int32_t>(coord(p.y(), 1)));
+        cell_z_.push_back(static_cast<std::int32_t>(coord(p.z(), 2)));
       }
     }
     cell_start_.push_back(static_cast<std::uint32_t>(n));
+    cell_key_.push_back(std::numeric_limits<std::uint64_t>::max());  // sentinel
     order_ = std::move(order);
-    // The (dy, dz) rows within eps of a cell and how far along x each reaches.
-    for (int dz = -reach_; dz <= reach_; ++dz) {
-      for (int dy = -reach_; dy <= reach_; ++dy) {
-        const double gy = std::max(0, std::abs(dy) - 1) * side_;
-        const double gz = std::max(0, std::abs(dz) - 1) * side_;
-        const double rem = eps * eps * (1.0 + 1e-9) - gy * gy - gz * gz;
-        if (rem < 0.0)
+    // The 3 x 3 super-rows around a cell's super-row hold every cell within reach (2 cells:
+    // the 5 rows y - 2 .. y + 2 lie in 3 super-rows, whatever the parity of y); each gives
+    // one run, the window x - reach .. x + reach. One sweep with a pointer per super-row
+    // (keys only grow along it) stores every cell's runs: O(9 cells) memory and time.
+    const std::size_t cells = cell_key_.size() - 1;
+    struct Row {
+      std::int64_t dy2, dz2, offset;
+    };
+    std::array<Row, 9> rows{};
+    std::size_t r9 = 0;
+    for (std::int64_t dz2 = -1; dz2 <= 1; ++dz2) {
+      for (std::int64_t dy2 = -1; dy2 <= 1; ++dy2)
+        rows[r9++] = {dy2, dz2, (dz2 * dy2_ + dy2) * dims_[0] * 4};
+    }
+    // The nearest super-row first: a core test that stops at min_points stops sooner.
+    std::swap(rows[0], rows[4]);
+    std::array<std::size_t, 9> at{}, end{};
+    const std::int64_t dz2_count = (dims_[2] + 1) / 2;
+    run_start_.reserve(cells + 1);
+    runs_.reserve(cells * 4);
+    for (std::size_t c = 0; c < cells; ++c) {
+      run_start_.push_back(static_cast<std::uint32_t>(runs_.size()));
+      const std::int64_t cx = cell_x_[c];
+      const std::int64_t sy = cell_y_[c] >> 1, sz = cell_z_[c] >> 1;
+      // The key of this cell's super-row at x = 0, sub-cell 0.
+      const std::uint64_t base =
+          (static_cast<std::uint64_t>(sz) * static_cast<std::uint64_t>(dy2_) +
+           static_cast<std::uint64_t>(sy)) *
+          static_cast<std::uint64_t>(dims_[0]) * 4;
+      const auto lo_x = static_cast<std::uint64_t>(std::max<std::int64_t>(cx - reach_, 0));
+      const auto hi_x =
+          static_cast<std::uint64_t>(std::min<std::int64_t>(cx + reach_, dims_[0] - 1));
+      for (std::size_t r = 0; r < 9; ++r) {
+        const Row& row = rows[r];
+        if (sy + row.dy2 < 0 || sy + row.dy2 >= dy2_ || sz + row.dz2 < 0 ||
+            sz + row.dz2 >= dz2_count) {
           continue;
-        const int rx = std::min(reach_, 1 + static_cast<int>(std::floor(std::sqrt(rem) / side_)));
-        rows_.push_back({dy, dz, rx});
+        }
+        const std::uint64_t b = base + static_cast<std::uint64_t>(row.offset);
+        const std::uint64_t lo = b + lo_x * 4;
+        const std::uint64_t hi = b + hi_x * 4 + 3;
+        std::size_t p = at[r];
+        while (cell_key_[p] < lo)
+          ++p;
+        at[r] = p;
+        std::size_t q = std::max(end[r], p);
+        while (cell_key_[q] <= hi)
+          ++q;
+        end[r] = q;
+        if (q > p)
+          runs_.push_back({static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(q)});
       }
     }
+    run_start_.push_back(static_cast<std::uint32_t>(runs_.size()));
   }
 
   [[nodiscard]] std::size_t size() const noexcept { return x_.size(); }
-  [[nodiscard]] std::size_t cell_count() const noexcept { return cell_key_.size(); }
+
+  /// Points of slots [a, b) within eps of slot s, exactly (distance exactly eps counts):
+  /// four float lanes, with a double re-check of the rare lanes within rounding of eps.
+  [[nodiscard]] std::size_t count_within(std::uint32_t s, std::uint32_t a, std::uint32_t b) const {
+    using f4 = float __attribute__((vector_size(16)));
+    using i4 = std::int32_t __attribute__((vector_size(16)));
+    const f4 px = f4{} + fx_[s], py = f4{} + fy_[s], pz = f4{} + fz_[s];
+    const f4 lo = f4{} + (feps2_ - band_), hi = f4{} + (feps2_ + band_);
+    i4 sure{};
+    std::size_t count = 0;
+    const auto load = [](const float* p) {
+      f4 v;
+      std::memcpy(&v, p, sizeof v);
+      return v;
+    };
+    for (std::uint32_t j = a; j < b; j += lanes) {
+      const f4 dx = load(fx_.data() + j) - px;
+      const f4 dy = load(fy_.data() + j) - py;
+      const f4 dz = load(fz_.data() + j) - pz;
+      const f4 d2 = dx * dx + dy * dy + dz * dz;
+      const i4 live = (i4{} + static_cast<std::int32_t>(j)) + i4{0, 1, 2, 3} <
+                      (i4{} + static_cast<std::int32_t>(b));  // lanes before b
+      sure -= (d2 < lo) & live;
+      const i4 unsure = (d2 >= lo) & (d2 <= hi) & live;
+      if ((unsure[0] | unsure[1] | unsure[2] | unsure[3]) != 0) [[unlikely]] {
+        for (int l = 0; l < lanes; ++l) {
+          if (unsure[l] != 0)
+            count += exact_d2(s, j + static_cast<std::uint32_t>(l)) <= eps2_ ? 1 : 0;
+        }
+      }
+    }
+    return count + static_cast<std::size_t>(sure[0] + sure[1] + sure[2] + sure[3]);
+  }
+
+  /// Squared distance between two slots in double (the cloud's own coordinates).
+  [[nodiscard]] double exact_d2(std::uint32_t s, std::uint32_t t) const {
+    const double dx = x_[t] - x_[s];
+    const double dy = y_[t] - y_[s];
+    const double dz = z_[t] - z_[s];
+    return dx * dx + dy * dy + dz * dz;
+  }
+  /// Whether slot t is within eps of slot s: float, unless within its rounding of eps.
+  [[nodiscard]] bool within(std::uint32_t s, std::uint32_t t) const {
+    const float dx = fx_[t] - fx_[s];
+    const float dy = fy_[t] - fy_[s];
+    const float dz = fz_[t] - fz_[s];
+    const float d2 = dx * dx + dy * dy + dz * dz;
+    if (d2 < feps2_ - band_)
+      return true;
+    if (d2 > feps2_ + band_)
+      return false;
+    return exact_d2(s, t) <= eps2_;
+  }
+  /// A float squared distance, for ranking (exact_d2 for ties and the threshold).
+  [[nodiscard]] float approx_d2(std::uint32_t s, std::uint32_t t) const {
+    const float dx = fx_[t] - fx_[s];
+    const float dy = fy_[t] - fy_[s];
+    const float dz = fz_[t] - fz_[s];
+    return dx * dx + dy * dy + dz * dz;
+  }
+  [[nodiscard]] float band() const noexcept { return band_; }
+  /// 0 when cells a and b are within one cell of each other on every axis; 1 when farther
+  /// but their boxes are within eps; 2 when no point of one is within eps of the other.
+  [[nodiscard]] int cell_reach(std::size_t a, std::size_t b) const {
+    const int dx = std::abs(cell_x_[a] - cell_x_[b]);
+    const int dy = std::abs(cell_y_[a] - cell_y_[b]);
+    const int dz = std::abs(cell_z_[a] - cell_z_[b]);
+    if (dx <= 1 && dy <= 1 && dz <= 1)
+      return 0;
+    const int gx = std::max(dx - 1, 0), gy = std::max(dy - 1, 0), gz = std::max(dz - 1, 0);
+    return gap_ok_[static_cast<std::size_t>(std::min(gx * gx + gy * gy + gz * gz, 15))] ? 1 : 2;
+  }
+  [[nodiscard]] std::size_t cell_count() const noexcept { return cell_key_.size() - 1; }
   [[nodiscard]] bool clique_cells() const noexcept { return clique_; }
   /// Slots [cell_begin(c), cell_end(c)) are cell c's points.
   [[nodiscard]] std::uint32_t cell_begin(std::size_t c) const { return cell_start_[c]; }
@@ -130,100 +266,50 @@ class EpsGrid {
   [[nodiscard]] const std::vector<double>& ys() const noexcept { return y_; }
   [[nodiscard]] const std::vector<double>& zs() const noexcept { return z_; }
 
-  /// A run of slots (whole cells, contiguous) near a cell, and the cells it spans.
+  /// A run of whole cells [first_cell, last_cell), contiguous, so their points are the
+  /// slots [cell_begin(first_cell), cell_begin(last_cell)).
   struct Run {
-    std::uint32_t first_slot, last_slot;  ///< slots [first_slot, last_slot)
-    std::uint32_t first_cell, last_cell;  ///< cells [first_cell, last_cell)
+    std::uint32_t first_cell, last_cell;
   };
-  static constexpr std::size_t max_runs = 128;
-
-  /// Calls fn(cell, std::span<const Run>) for every cell in [first, last), in order, with the
-  /// runs of every cell that may hold a point within eps of a point of `cell` (its own cell
-  /// included). One pointer per row sweeps forward: O(cells * rows) in all.
-  template <class Fn>
-  void for_each_cell(std::size_t first, std::size_t last, const Fn& fn) const {
-    if (first >= last)
-      return;
-    const std::size_t rows = rows_.size();
-    std::array<std::size_t, max_runs> at{};
-    std::array<Run, max_runs> runs{};
-    // Each row's pointer starts at the smallest key that row can ask for from here on.
-    {
-      const auto [cx, cy, cz] = coords_of(cell_key_[first]);
-      for (std::size_t r = 0; r < rows; ++r) {
-        const Row& row = rows_[r];
-        const std::int64_t y = cy + row.dy;
-        const std::int64_t z = cz + row.dz;
-        std::uint64_t k0 = 0;
-        if (z >= 0) {
-          k0 = key(
-              y >= 0 && y < dims_[1] && z < dims_[2] ? std::max<std::int64_t>(cx - row.rx, 0) : 0,
-              std::clamp<std::int64_t>(y, 0, dims_[1] - 1), std::min(z, dims_[2] - 1));
-        }
-        at[r] = static_cast<std::size_t>(std::lower_bound(cell_key_.begin(), cell_key_.end(), k0) -
-                                         cell_key_.begin());
-      }
-    }
-    for (std::size_t c = first; c < last; ++c) {
-      const auto [cx, cy, cz] = coords_of(cell_key_[c]);
-      std::size_t count = 0;
-      for (std::size_t r = 0; r < rows; ++r) {
-        const Row& row = rows_[r];
-        const std::int64_t y = cy + row.dy;
-        const std::int64_t z = cz + row.dz;
-        if (y < 0 || z < 0 || y >= dims_[1] || z >= dims_[2])
-          continue;
-        // Keys only grow along the sweep, for every row: the pointer never moves back.
-        const std::uint64_t lo = key(std::max<std::int64_t>(cx - row.rx, 0), y, z);
-        const std::uint64_t hi = key(std::min<std::int64_t>(cx + row.rx, dims_[0] - 1), y, z);
-        std::size_t& p = at[r];
-        while (p < cell_key_.size() && cell_key_[p] < lo)
-          ++p;
-        std::size_t q = p;
-        while (q < cell_key_.size() && cell_key_[q] <= hi)
-          ++q;
-        if (q > p) {
-          runs[count++] = Run{cell_start_[p], cell_start_[q], static_cast<std::uint32_t>(p),
-                              static_cast<std::uint32_t>(q)};
-        }
-      }
-      fn(c, std::span<const Run>(runs.data(), count));
-    }
+  /// The runs of cells that hold every point within eps of any point of cell c (c's own run
+  /// first; a few cells farther than eps come along).
+  [[nodiscard]] std::span<const Run> runs(std::size_t c) const {
+    return {runs_.data() + run_start_[c], runs_.data() + run_start_[c + 1]};
   }
 
  private:
-  struct Row {
-    int dy, dz, rx;
-  };
-
   [[nodiscard]] std::int64_t coord(double v, int axis) const {
     const auto c = static_cast<std::int64_t>(std::floor((v - origin_[axis]) / side_));
     return std::clamp<std::int64_t>(c, 0, dims_[static_cast<std::size_t>(axis)] - 1);
   }
+  // Cells sorted by super-row (pairs of y and z rows), then x, then the 2 x 2 position in the
+  // super-row: the cells of one super-row with x in a window are one contiguous run.
   [[nodiscard]] std::uint64_t key(std::int64_t x, std::int64_t y, std::int64_t z) const {
-    return (static_cast<std::uint64_t>(z) * static_cast<std::uint64_t>(dims_[1]) +
-            static_cast<std::uint64_t>(y)) *
-               static_cast<std::uint64_t>(dims_[0]) +
-           static_cast<std::uint64_t>(x);
+    const auto super = static_cast<std::uint64_t>(z >> 1) * static_cast<std::uint64_t>(dy2_) +
+                       static_cast<std::uint64_t>(y >> 1);
+    return (super * static_cast<std::uint64_t>(dims_[0]) + static_cast<std::uint64_t>(x)) * 4 +
+           static_cast<std::uint64_t>((z & 1) * 2 + (y & 1));
   }
-  [[nodiscard]] std::array<std::int64_t, 3> coords_of(std::uint64_t k) const {
-    const auto dx = static_cast<std::uint64_t>(dims_[0]);
-    const auto dy = static_cast<std::uint64_t>(dims_[1]);
-    return {static_cast<std::int64_t>(k % dx), static_cast<std::int64_t>((k / dx) % dy),
-            static_cast<std::int64_t>(k / dx / dy)};
-  }
-
+  static constexpr int lanes = 4;
   double eps_ = 0.0;
+  double eps2_ = 0.0;
+  float feps2_ = 0.0f;
+  float band_ = 0.0f;
+  std::vector<float> fx_, fy_, fz_;  // by slot, relative to origin_, padded
   double side_ = 1.0;
   bool clique_ = true;
   int reach_ = 2;
   std::array<std::int64_t, 3> dims_{1, 1, 1};
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
-  std::vector<double> x_, y_, z_;          // by slot
-  std::vector<std::uint32_t> order_;       // slot -> position in ids
-  std::vector<std::uint64_t> cell_key_;    // per cell, ascending
-  std::vector<std::uint32_t> cell_start_;  // per cell + 1
-  std::vector<Row> rows_;
+  std::vector<double> x_, y_, z_;                       // by slot
+  std::vector<std::uint32_t> order_;                    // slot -> position in ids
+  std::vector<std::uint64_t> cell_key_;                 // per cell, ascending
+  std::vector<std::uint32_t> cell_start_;               // per cell + 1
+  std::vector<std::int32_t> cell_x_, cell_y_, cell_z_;  // per cell
+  std::vector<std::uint32_t> run_start_;                // per cell + 1: its runs in runs_
+  std::vector<Run> runs_;
+  std::int64_t dy2_ = 1;  // super-rows along y
+  std::array<bool, 16> gap_ok_{};  // whether a gap of g (cells squared) reaches eps
 };
 
 }  // namespace handpose::detail

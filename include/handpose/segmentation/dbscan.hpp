@@ -99,105 +99,110 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
   }
   const EpsGrid grid(cloud, in.ids, eps);
   const double eps2 = eps * eps;
-  const auto& X = grid.xs();
-  const auto& Y = grid.ys();
-  const auto& Z = grid.zs();
   const std::size_t cells = grid.cell_count();
   // Cells are processed in fixed chunks (the same work split for every thread count).
   constexpr std::size_t chunk = 256;
-  const auto chunks = [&](const auto& fn) {
+  const auto chunks = [&](const auto& need, const auto& fn) {
     for_each_block(cells, chunk, num_threads,
                    [&](std::size_t first, std::size_t last, std::size_t) {
-                     grid.for_each_cell(first, last, fn);
+                     for (std::size_t c = first; c < last; ++c) {
+                       if (need(c))
+                         fn(c, grid.runs(c));
+                     }
                    });
   };
-  // Points of slots [a, b) within eps of slot s (a loop the compiler vectorises).
+  const auto slots = [&](const EpsGrid::Run& r) {
+    return std::pair{grid.cell_begin(r.first_cell), grid.cell_begin(r.last_cell)};
+  };
   const auto count_within = [&](std::uint32_t s, std::uint32_t a, std::uint32_t b) {
-    const double px = X[s], py = Y[s], pz = Z[s];
-    std::uint32_t c = 0;
-    for (std::uint32_t j = a; j < b; ++j) {
-      const double dx = X[j] - px;
-      const double dy = Y[j] - py;
-      const double dz = Z[j] - pz;
-      c += dx * dx + dy * dy + dz * dz <= eps2 ? 1u : 0u;
-    }
-    return c;
+    return grid.count_within(s, a, b);
   };
-  const auto within = [&](std::uint32_t s, std::uint32_t j) {
-    const double dx = X[j] - X[s];
-    const double dy = Y[j] - Y[s];
-    const double dz = Z[j] - Z[s];
-    return dx * dx + dy * dy + dz * dz <= eps2;
-  };
-  // 1. Core points: a clique cell with min_points points is core at once; otherwise count
-  //    the neighbourhood, stopping once min_points is reached.
+  const auto within = [&](std::uint32_t s, std::uint32_t t) { return grid.within(s, t); };
+  // 1. Core points: a clique cell with min_points points is core at once; a cell whose whole
+  //    neighbourhood holds fewer than min_points points has none; otherwise count, nearest
+  //    rows first, stopping once min_points is reached.
   std::vector<std::uint8_t> core(n, 0);
-  chunks([&](std::size_t c, std::span<const EpsGrid::Run> runs) {
-    const std::uint32_t a = grid.cell_begin(c);
-    const std::uint32_t b = grid.cell_end(c);
-    if (grid.clique_cells() && b - a >= min_points) {
-      std::fill(core.begin() + a, core.begin() + b, std::uint8_t{1});
-      return;
-    }
-    for (std::uint32_t s = a; s < b; ++s) {
-      std::size_t count = 0;
-      for (const auto& r : runs) {
-        count += count_within(s, r.first_slot, r.last_slot);
-        if (count >= min_points)
-          break;
-      }
-      core[s] = count >= min_points ? 1 : 0;
-    }
-  });
-  // 2. Clusters: connected components of core points linked within eps. Core points of one
-  //    clique cell are linked already; two cells are linked by any close pair of core points.
-  DisjointSets sets(n);
-  std::vector<std::uint32_t> first_core(cells, std::numeric_limits<std::uint32_t>::max());
+  const auto dense = [&](std::size_t c) {
+    return grid.clique_cells() && grid.cell_end(c) - grid.cell_begin(c) >= min_points;
+  };
+  for (std::size_t c = 0; c < cells; ++c) {
+    if (dense(c))
+      std::fill(core.begin() + grid.cell_begin(c), core.begin() + grid.cell_end(c), 1);
+  }
+  chunks([&](std::size_t c) { return !dense(c); },
+         [&](std::size_t c, std::span<const EpsGrid::Run> runs) {
+           std::size_t around = 0;
+           for (const auto& r : runs)
+             around += slots(r).second - slots(r).first;
+           if (around < min_points)
+             return;
+           for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) {
+             std::size_t count = 0;
+             for (const auto& r : runs) {
+               count += count_within(s, slots(r).first, slots(r).second);
+               if (count >= min_points)
+                 break;
+             }
+             core[s] = count >= min_points ? 1 : 0;
+           }
+         });
+  // 2. One sweep: clusters, the connected components of core points linked within eps (the
+  //    core points of a clique cell are linked already, so its cell is the node; two cells
+  //    are linked by any close pair of their core points), and for each other point its
+  //    nearest core point within eps (ties: the smaller input position).
+  constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+  const bool clique = grid.clique_cells();
+  std::vector<std::uint32_t> cell_of(clique ? n : 0);
+  std::vector<std::uint8_t> cell_core(cells, 0);
   for (std::size_t c = 0; c < cells; ++c) {
     for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) {
-      if (core[s] == 0)
-        continue;
-      if (first_core[c] == std::numeric_limits<std::uint32_t>::max()) {
-        first_core[c] = s;
-      } else if (grid.clique_cells()) {
-        sets.unite(first_core[c], s);
-      }
+      cell_core[c] |= core[s];
+      if (clique)
+        cell_of[s] = static_cast<std::uint32_t>(c);
     }
   }
-  grid.for_each_cell(0, cells, [&](std::size_t c, std::span<const EpsGrid::Run> runs) {
-    if (first_core[c] == std::numeric_limits<std::uint32_t>::max())
-      return;
+  DisjointSets sets(clique ? cells : n);
+  std::vector<std::uint32_t> nearest(n, none);  // a non-core point's nearest core slot
+  for (std::size_t c = 0; c < cells; ++c) {
+    const auto runs = grid.runs(c);
     const std::uint32_t a = grid.cell_begin(c);
     const std::uint32_t b = grid.cell_end(c);
-    for (const auto& r : runs) {
-      for (std::uint32_t o = std::max<std::uint32_t>(r.first_cell, static_cast<std::uint32_t>(c));
-           o < r.last_cell; ++o) {
-        if (first_core[o] == std::numeric_limits<std::uint32_t>::max())
-          continue;
-        const bool same = o == c;
-        if (grid.clique_cells()) {
-          if (same || sets.find(first_core[c]) == sets.find(first_core[o]))
+    if (cell_core[c] != 0 && clique) {
+      // Adjacent cells (within one cell on every axis) are linked forwards, farther ones
+      // backwards: by then the adjacent links that join most far pairs are made, so most
+      // far pairs are found joined already and need no distance test.
+      std::uint32_t root = sets.find(static_cast<std::uint32_t>(c));
+      const auto link = [&](std::uint32_t o) {
+        if (cell_core[o] == 0 || sets.find(o) == root)
+          return;
+        for (std::uint32_t s = a; s < b; ++s) {  // any close pair of core points links them
+          if (core[s] == 0)
             continue;
-          // Any close pair of core points links the two cells.
-          bool linked = false;
-          for (std::uint32_t s = a; s < b && !linked; ++s) {
-            if (core[s] == 0)
-              continue;
-            for (std::uint32_t t = grid.cell_begin(o); t < grid.cell_end(o); ++t) {
-              if (core[t] != 0 && within(s, t)) {
-                linked = true;
-                break;
-              }
+          for (std::uint32_t t = grid.cell_begin(o); t < grid.cell_end(o); ++t) {
+            if (core[t] != 0 && within(s, t)) {
+              sets.unite(root, o);
+              root = sets.find(root);
+              return;
             }
           }
-          if (linked)
-            sets.unite(first_core[c], first_core[o]);
-        } else {
-          // A coarse grid (a huge extent for eps): link core points pair by pair.
+        }
+      };
+      for (const auto& r : runs) {
+        for (std::uint32_t o = r.first_cell; o < r.last_cell; ++o) {
+          const int reach = grid.cell_reach(c, o);  // 0 adjacent, 1 farther, 2 out of eps
+          if ((reach == 0 && o > c) || (reach == 1 && o < c))
+            link(o);
+        }
+      }
+    } else if (cell_core[c] != 0) {
+      // A coarse grid (a huge extent for eps): link core points pair by pair.
+      for (const auto& r : runs) {
+        for (std::uint32_t o = std::max<std::uint32_t>(r.first_cell, static_cast<std::uint32_t>(c));
+             o < r.last_cell; ++o) {
           for (std::uint32_t s = a; s < b; ++s) {
             if (core[s] == 0)
               continue;
-            for (std::uint32_t t = same ? s + 1 : grid.cell_begin(o); t < grid.cell_end(o); ++t) {
+            for (std::uint32_t t = o == c ? s + 1 : grid.cell_begin(o); t < grid.cell_end(o); ++t) {
               if (core[t] != 0 && within(s, t))
                 sets.unite(s, t);
             }
@@ -205,41 +210,48 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
         }
       }
     }
-  });
-  // 3. Labels: a core point takes its component; a border point (not core, within eps of a
-  //    core point) takes the component of its nearest core point within eps, ties broken by
-  //    the smaller input position; the rest is noise.
-  std::vector<std::int32_t> component(n, -1);
-  for (std::uint32_t s = 0; s < n; ++s) {
-    if (core[s] != 0)
-      component[s] = static_cast<std::int32_t>(sets.find(s));
-  }
-  chunks([&](std::size_t c, std::span<const EpsGrid::Run> runs) {
-    for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) {
+    for (std::uint32_t s = a; s < b; ++s) {
       if (core[s] != 0)
         continue;
+      // Candidates ranked in float; a float result near the best or near eps is decided in
+      // double (ties in double go to the smaller input position).
       double best = std::numeric_limits<double>::infinity();
-      std::uint32_t best_pos = std::numeric_limits<std::uint32_t>::max();
-      std::int32_t label = -1;
+      float best_f = std::numeric_limits<float>::infinity();
+      std::uint32_t best_pos = none;
+      const float limit = static_cast<float>(eps2) + grid.band();
       for (const auto& r : runs) {
-        for (std::uint32_t t = r.first_slot; t < r.last_slot; ++t) {
+        for (std::uint32_t t = slots(r).first; t < slots(r).second; ++t) {
           if (core[t] == 0)
             continue;
-          const double dx = X[t] - X[s];
-          const double dy = Y[t] - Y[s];
-          const double dz = Z[t] - Z[s];
-          const double d2 = dx * dx + dy * dy + dz * dz;
+          const float f = grid.approx_d2(s, t);
+          if (f > limit || f > best_f + grid.band())
+            continue;
+          const double d2 = grid.exact_d2(s, t);
+          if (d2 > eps2 || d2 > best)
+            continue;
           const std::uint32_t pos = in.position(grid.id_position(t));
-          if (d2 <= eps2 && (d2 < best || (d2 == best && pos < best_pos))) {
+          if (d2 < best || pos < best_pos) {
             best = d2;
+            best_f = f;
             best_pos = pos;
-            label = component[t];
+            nearest[s] = t;
           }
         }
       }
-      component[s] = label;
     }
-  });
+  }
+  // 3. Labels: a core point takes its component, a border point that of its nearest core
+  //    point, the rest is noise.
+  std::vector<std::int32_t> component(n, -1);
+  const auto root_of = [&](std::uint32_t s) {
+    return static_cast<std::int32_t>(clique ? sets.find(cell_of[s]) : sets.find(s));
+  };
+  for (std::uint32_t s = 0; s < n; ++s) {
+    if (core[s] != 0)
+      component[s] = root_of(s);
+    else if (nearest[s] != none)
+      component[s] = root_of(nearest[s]);
+  }
   for (std::uint32_t s = 0; s < n; ++s)
     out.labels[in.position(grid.id_position(s))] = component[s];
   finish_clustering(out, cloud, in);
