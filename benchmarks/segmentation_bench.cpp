@@ -74,7 +74,8 @@ BENCHMARK(BM_PlaneRansac)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRea
 // Every one of the 1,000 iterations drawn (confidence 1), as the paper ran it.
 void BM_PlaneRansac1000(benchmark::State& state) {
   const auto& s = scene();
-  const handpose::PlaneRansacParams p{.distance_threshold = threshold, .confidence = 1.0, .seed = 1};
+  const handpose::PlaneRansacParams p{
+      .distance_threshold = threshold, .confidence = 1.0, .seed = 1};
   handpose::PlaneFit fit;
   for (auto _ : state) {
     fit = handpose::fit_plane_ransac(s.points, p);
@@ -140,9 +141,23 @@ BENCHMARK(BM_RemovePlanes)->Unit(benchmark::kMillisecond);
 
 // --- Clustering --------------------------------------------------------------------------
 
+// Frame after frame: one ClusterWorkspace reused, as HandPoseEstimator does.
 void BM_Dbscan(benchmark::State& state) {
   const handpose::DbscanParams p{
       .eps = eps, .min_points = min_points, .num_threads = static_cast<int>(state.range(0))};
+  handpose::ClusterWorkspace workspace;
+  handpose::Clustering c;
+  for (auto _ : state) {
+    c = handpose::cluster_dbscan(blobs(), p, workspace);
+    benchmark::DoNotOptimize(c.labels.data());
+  }
+  state.counters["clusters"] = c.cluster_count;
+}
+BENCHMARK(BM_Dbscan)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// A one-off call: every buffer allocated (and page-faulted in) afresh.
+void BM_DbscanFresh(benchmark::State& state) {
+  const handpose::DbscanParams p{.eps = eps, .min_points = min_points};
   handpose::Clustering c;
   for (auto _ : state) {
     c = handpose::cluster_dbscan(blobs(), p);
@@ -150,7 +165,7 @@ void BM_Dbscan(benchmark::State& state) {
   }
   state.counters["clusters"] = c.cluster_count;
 }
-BENCHMARK(BM_Dbscan)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DbscanFresh)->Unit(benchmark::kMillisecond);
 
 // The baseline: textbook DBSCAN (Ester et al.) with one nanoflann radius query per point.
 void BM_PlainNanoflannDbscan(benchmark::State& state) {
@@ -203,9 +218,10 @@ BENCHMARK(BM_PlainNanoflannDbscan)->Unit(benchmark::kMillisecond);
 
 void BM_EuclideanClusters(benchmark::State& state) {
   const handpose::EuclideanClusterParams p{.tolerance = eps, .min_cluster_size = min_points};
+  handpose::ClusterWorkspace workspace;
   handpose::Clustering c;
   for (auto _ : state) {
-    c = handpose::euclidean_clusters(blobs(), p);
+    c = handpose::euclidean_clusters(blobs(), p, workspace);
     benchmark::DoNotOptimize(c.labels.data());
   }
   state.counters["clusters"] = c.cluster_count;

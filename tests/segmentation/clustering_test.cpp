@@ -135,8 +135,7 @@ void check_clustering(const std::vector<Eigen::Vector3f>& pts, const Clustering&
 
 }  // namespace
 
-TEST_CASE("cluster_dbscan equals the definition on random clouds with noise",
-          "[segmentation]") {
+TEST_CASE("cluster_dbscan equals the definition on random clouds with noise", "[segmentation]") {
   const auto seed = GENERATE(1u, 2u, 3u, 4u, 5u, 6u);
   const auto min_points = GENERATE(std::size_t{4}, std::size_t{10});
   auto pts = ht::blobs(seed, 300, 4, 0.02, 400);
@@ -271,8 +270,42 @@ TEST_CASE("cluster_dbscan: a huge extent for eps (the coarse grid) is still exac
   check_against(pts, c, brute_dbscan(pts, 0.001, 3));
 }
 
-TEST_CASE("euclidean_clusters: components within the tolerance, sizes filtered",
+TEST_CASE("a ClusterWorkspace reused over inputs of every size gives fresh results",
           "[segmentation]") {
+  handpose::ClusterWorkspace ws;
+  // Large, then small, then a subset, then the coarse grid, then large again: each call must
+  // equal a call with buffers of its own (nothing left over from the one before).
+  const auto big = ht::blobs(21, 2000, 3, 0.02, 1000);
+  const auto small = ht::blobs(22, 40, 2, 0.01, 30);
+  std::vector<std::uint32_t> idx;
+  for (std::uint32_t i = 0; i < big.size(); i += 2)
+    idx.push_back(i);
+  std::vector<Eigen::Vector3f> far;
+  handpose::Rng rng(4);
+  for (int b = 0; b < 3; ++b) {
+    const Eigen::Vector3d c = ht::uniform_point(rng, 5000.0);
+    for (int i = 0; i < 30; ++i)
+      far.push_back((c + ht::gaussian_vector(rng, 0.0008)).cast<float>());
+  }
+  const handpose::DbscanParams p{.eps = 0.01, .min_points = 6};
+  for (int round = 0; round < 2; ++round) {
+    CHECK(cluster_dbscan(big, p, ws).labels == cluster_dbscan(big, p).labels);
+    CHECK(cluster_dbscan(small, p, ws).labels == cluster_dbscan(small, p).labels);
+    CHECK(cluster_dbscan(big, idx, p, ws).labels == cluster_dbscan(big, idx, p).labels);
+    const handpose::DbscanParams fine{.eps = 0.001, .min_points = 3};
+    CHECK(cluster_dbscan(far, fine, ws).labels == cluster_dbscan(far, fine).labels);
+    const handpose::EuclideanClusterParams e{.tolerance = 0.01, .min_cluster_size = 5};
+    CHECK(handpose::euclidean_clusters(big, e, ws).labels ==
+          handpose::euclidean_clusters(big, e).labels);
+    // A bad index throws and leaves the workspace usable.
+    const std::vector<std::uint32_t> bad{0, 1, static_cast<std::uint32_t>(small.size())};
+    CHECK_THROWS_WITH(cluster_dbscan(small, bad, p, ws), Contains("out of range"));
+    const std::vector<Eigen::Vector3f> none;
+    CHECK(cluster_dbscan(none, p, ws).status == Status::too_few_points);
+  }
+}
+
+TEST_CASE("euclidean_clusters: components within the tolerance, sizes filtered", "[segmentation]") {
   const auto pts = ht::blobs(5, 150, 6, 0.01, 200);
   const auto all = handpose::euclidean_clusters(pts, {.tolerance = 0.01});
   check_against(pts, all, brute_dbscan(pts, 0.01, 1));
@@ -352,8 +385,8 @@ TEST_CASE("a real tabletop: remove the table, cluster, and find the milk carton"
   REQUIRE(scene.width == 640);
   REQUIRE(scene.height == 480);
   const auto frame = handpose::organized(scene.points, scene.width, scene.height);
-  const auto bg = handpose::remove_planes(
-      frame, {.ransac = {.distance_threshold = 0.01}, .max_planes = 1});
+  const auto bg =
+      handpose::remove_planes(frame, {.ransac = {.distance_threshold = 0.01}, .max_planes = 1});
   REQUIRE(bg.planes.size() == 1);
   const auto c = cluster_dbscan(frame, bg.remaining, {.eps = 0.01, .min_points = 10});
   REQUIRE(c.cluster_count > 0);

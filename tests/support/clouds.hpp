@@ -82,7 +82,7 @@ inline Eigen::Isometry3d perturbation(Rng& rng, double angle, double distance) {
 /// `count` Gaussian blobs of `per_blob` points (centres uniform in 0.7 x the half extent)
 /// plus `noise` points uniform in the cube of half extent `extent`: the clustering data.
 inline std::vector<Eigen::Vector3f> blobs(std::uint64_t seed, std::size_t per_blob, int count,
-                                   double sigma, std::size_t noise, double extent = 0.3) {
+                                          double sigma, std::size_t noise, double extent = 0.3) {
   handpose::Rng rng(seed);
   std::vector<Eigen::Vector3f> pts;
   for (int b = 0; b < count; ++b) {

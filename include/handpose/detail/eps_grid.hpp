@@ -19,16 +19,18 @@ namespace handpose::detail {
 
 /// Stable LSD radix sort of (key, value) pairs by key, 11 bits a pass, only as many passes as
 /// the largest key needs.
-inline void radix_sort(std::vector<std::uint64_t>& keys, std::vector<std::uint32_t>& values) {
+/// k2 and v2 are scratch (their capacity is reused).
+inline void radix_sort(std::vector<std::uint64_t>& keys, std::vector<std::uint32_t>& values,
+                       std::vector<std::uint64_t>& k2, std::vector<std::uint32_t>& v2) {
   const std::size_t n = keys.size();
   std::uint64_t max_key = 0;
   for (const std::uint64_t k : keys)
     max_key = std::max(max_key, k);
-  std::vector<std::uint64_t> k2(n);
-  std::vector<std::uint32_t> v2(n);
+  k2.resize(n);
+  v2.resize(n);
   constexpr int bits = 11;
   constexpr std::size_t buckets = std::size_t{1} << bits;
-  std::vector<std::uint32_t> count(buckets);
+  std::array<std::uint32_t, buckets> count{};
   for (int shift = 0; shift < 64 && (max_key >> shift) != 0; shift += bits) {
     std::fill(count.begin(), count.end(), 0u);
     for (const std::uint64_t k : keys)
@@ -57,8 +59,16 @@ inline void radix_sort(std::vector<std::uint64_t>& keys, std::vector<std::uint32
 class EpsGrid {
  public:
   /// Builds over cloud[ids] (all finite).
+  EpsGrid() = default;
   template <point_cloud Cloud>
-  EpsGrid(const Cloud& cloud, std::span<const std::uint32_t> ids, double eps) : eps_(eps) {
+  EpsGrid(const Cloud& cloud, std::span<const std::uint32_t> ids, double eps) {
+    build(cloud, ids, eps);
+  }
+
+  /// Builds over cloud[ids] (all finite), reusing this grid's memory.
+  template <point_cloud Cloud>
+  void build(const Cloud& cloud, std::span<const std::uint32_t> ids, double eps) {
+    eps_ = eps;
     const std::size_t n = ids.size();
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
     Eigen::Vector3d hi = -lo;
@@ -84,22 +94,46 @@ class EpsGrid {
     dy2_ = (dims_[1] + 1) / 2;
     // Cells whose gap is g cells on the axes (sum of squares) can hold points within eps
     // when g side^2 <= eps^2 (with a margin for rounding in the cell assignment).
-    for (std::size_t g = 0; g < gap_ok_.size(); ++g)
-      gap_ok_[g] = static_cast<double>(g) * side_ * side_ <= eps * eps * (1.0 + 1e-9);
+    for (int dz = -reach_table; dz <= reach_table; ++dz) {
+      for (int dy = -reach_table; dy <= reach_table; ++dy) {
+        for (int dx = -reach_table; dx <= reach_table; ++dx) {
+          const auto gap = [](int d) { return static_cast<double>(std::max(std::abs(d) - 1, 0)); };
+          const double g2 =
+              (gap(dx) * gap(dx) + gap(dy) * gap(dy) + gap(dz) * gap(dz)) * side_ * side_;
+          std::uint8_t code = 2;
+          if (std::abs(dx) <= 1 && std::abs(dy) <= 1 && std::abs(dz) <= 1)
+            code = 0;
+          else if (g2 <= eps * eps * (1.0 + 1e-9))
+            code = 1;
+          reach_code_[static_cast<std::size_t>(
+              ((dz + reach_table) * reach_side + dy + reach_table) * reach_side + dx +
+              reach_table)] = code;
+        }
+      }
+    }
     // Float squared distances are off by at most ~4 ulp of the coordinates times the
     // distance: a float result this close to eps^2 is decided again in double.
     eps2_ = eps * eps;
     feps2_ = static_cast<float>(eps2_);
     band_ = static_cast<float>(1e-6 * eps * (extent + eps) + 1e-6 * eps2_);
     // Sort by cell key (z, y, x), x fastest.
-    std::vector<std::uint64_t> keys(n);
-    std::vector<std::uint32_t> order(n);
+    std::vector<std::uint64_t>& keys = keys_;
+    std::vector<std::uint32_t>& order = order_;
+    keys.resize(n);
+    order.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
       const Eigen::Vector3d p = point3d(cloud, ids[k]);
       keys[k] = key(coord(p.x(), 0), coord(p.y(), 1), coord(p.z(), 2));
       order[k] = static_cast<std::uint32_t>(k);
     }
-    radix_sort(keys, order);
+    radix_sort(keys, order, sort_keys_, sort_values_);
+    cell_key_.clear();
+    cell_start_.clear();
+    cell_x_.clear();
+    cell_y_.clear();
+    cell_z_.clear();
+    run_start_.clear();
+    runs_.clear();
     x_.resize(n);
     y_.resize(n);
     z_.resize(n);
@@ -125,7 +159,6 @@ class EpsGrid {
     }
     cell_start_.push_back(static_cast<std::uint32_t>(n));
     cell_key_.push_back(std::numeric_limits<std::uint64_t>::max());  // sentinel
-    order_ = std::move(order);
     // The 3 x 3 super-rows around a cell's super-row hold every cell within reach (2 cells:
     // the 5 rows y - 2 .. y + 2 lie in 3 super-rows, whatever the parity of y); each gives
     // one run, the window x - reach .. x + reach. One sweep with a pointer per super-row
@@ -247,13 +280,13 @@ class EpsGrid {
   /// 0 when cells a and b are within one cell of each other on every axis; 1 when farther
   /// but their boxes are within eps; 2 when no point of one is within eps of the other.
   [[nodiscard]] int cell_reach(std::size_t a, std::size_t b) const {
-    const int dx = std::abs(cell_x_[a] - cell_x_[b]);
-    const int dy = std::abs(cell_y_[a] - cell_y_[b]);
-    const int dz = std::abs(cell_z_[a] - cell_z_[b]);
-    if (dx <= 1 && dy <= 1 && dz <= 1)
-      return 0;
-    const int gx = std::max(dx - 1, 0), gy = std::max(dy - 1, 0), gz = std::max(dz - 1, 0);
-    return gap_ok_[static_cast<std::size_t>(std::min(gx * gx + gy * gy + gz * gz, 15))] ? 1 : 2;
+    const int dx = cell_x_[b] - cell_x_[a];
+    const int dy = cell_y_[b] - cell_y_[a];
+    const int dz = cell_z_[b] - cell_z_[a];
+    if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) > reach_table)
+      return 2;
+    return reach_code_[static_cast<std::size_t>(
+        ((dz + reach_table) * reach_side + dy + reach_table) * reach_side + dx + reach_table)];
   }
   [[nodiscard]] std::size_t cell_count() const noexcept { return cell_key_.size() - 1; }
   [[nodiscard]] bool clique_cells() const noexcept { return clique_; }
@@ -301,15 +334,20 @@ class EpsGrid {
   int reach_ = 2;
   std::array<std::int64_t, 3> dims_{1, 1, 1};
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
-  std::vector<double> x_, y_, z_;                       // by slot
-  std::vector<std::uint32_t> order_;                    // slot -> position in ids
+  std::vector<double> x_, y_, z_;                // by slot
+  std::vector<std::uint32_t> order_;             // slot -> position in ids
+  std::vector<std::uint64_t> keys_, sort_keys_;  // build scratch
+  std::vector<std::uint32_t> sort_values_;
   std::vector<std::uint64_t> cell_key_;                 // per cell, ascending
   std::vector<std::uint32_t> cell_start_;               // per cell + 1
   std::vector<std::int32_t> cell_x_, cell_y_, cell_z_;  // per cell
   std::vector<std::uint32_t> run_start_;                // per cell + 1: its runs in runs_
   std::vector<Run> runs_;
   std::int64_t dy2_ = 1;  // super-rows along y
-  std::array<bool, 16> gap_ok_{};  // whether a gap of g (cells squared) reaches eps
+  // cell_reach() by offset (dx, dy, dz), each in [-reach_table, reach_table].
+  static constexpr int reach_table = 3;
+  static constexpr int reach_side = 2 * reach_table + 1;
+  std::array<std::uint8_t, reach_side * reach_side * reach_side> reach_code_{};
 };
 
 }  // namespace handpose::detail

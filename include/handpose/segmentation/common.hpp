@@ -81,49 +81,65 @@ struct FiniteInput {
     return positions.empty() ? ids[k] : positions[k];
   }
 
+  /// The finite points of the whole cloud (reuses this object's capacity).
   template <point_cloud Cloud>
-  static FiniteInput of(const Cloud& cloud, const char* who) {
-    FiniteInput f;
+  void assign(const Cloud& cloud, const char* who) {
     const std::size_t n = point_count(cloud);
     if (n > std::numeric_limits<std::uint32_t>::max()) {
       throw std::invalid_argument(std::string(who) +
                                   ": clouds of more than 2^32 - 1 points are not supported");
     }
-    f.input_size = n;
-    f.ids.reserve(n);
+    input_size = n;
+    ids.clear();
+    positions.clear();
+    ids.reserve(n);
     for (std::size_t i = 0; i < n; ++i) {
-      if (is_finite_point(point_at(cloud, i))) {
-        f.ids.push_back(static_cast<std::uint32_t>(i));
-      }
+      if (is_finite_point(point_at(cloud, i)))
+        ids.push_back(static_cast<std::uint32_t>(i));
     }
-    f.skipped_nonfinite = n - f.ids.size();
-    return f;
+    skipped_nonfinite = n - ids.size();
   }
 
+  /// The finite points of cloud[indices].
+  /// @throws std::invalid_argument for an index out of range
   template <point_cloud Cloud>
-  static FiniteInput of(const Cloud& cloud, std::span<const std::uint32_t> indices,
-                        const char* who) {
-    FiniteInput f;
+  void assign(const Cloud& cloud, std::span<const std::uint32_t> indices, const char* who) {
     const std::size_t n = point_count(cloud);
-    if (indices.size() > std::numeric_limits<std::uint32_t>::max()) {
+    if (indices.size() > std::numeric_limits<std::uint32_t>::max())
       throw std::invalid_argument(std::string(who) + ": too many indices");
-    }
-    f.input_size = indices.size();
-    f.ids.reserve(indices.size());
-    f.positions.reserve(indices.size());
-    for (std::size_t k = 0; k < indices.size(); ++k) {
-      const std::uint32_t i = indices[k];
+    for (const std::uint32_t i : indices) {  // checked first: nothing changes on a throw
       if (i >= n) {
         throw std::invalid_argument(std::string(who) + ": index " + std::to_string(i) +
                                     " is out of range for a cloud of " + std::to_string(n) +
                                     " points");
       }
+    }
+    input_size = indices.size();
+    ids.clear();
+    positions.clear();
+    ids.reserve(indices.size());
+    positions.reserve(indices.size());
+    for (std::size_t k = 0; k < indices.size(); ++k) {
+      const std::uint32_t i = indices[k];
       if (is_finite_point(point_at(cloud, i))) {
-        f.ids.push_back(i);
-        f.positions.push_back(static_cast<std::uint32_t>(k));
+        ids.push_back(i);
+        positions.push_back(static_cast<std::uint32_t>(k));
       }
     }
-    f.skipped_nonfinite = indices.size() - f.ids.size();
+    skipped_nonfinite = indices.size() - ids.size();
+  }
+
+  template <point_cloud Cloud>
+  static FiniteInput of(const Cloud& cloud, const char* who) {
+    FiniteInput f;
+    f.assign(cloud, who);
+    return f;
+  }
+  template <point_cloud Cloud>
+  static FiniteInput of(const Cloud& cloud, std::span<const std::uint32_t> indices,
+                        const char* who) {
+    FiniteInput f;
+    f.assign(cloud, indices, who);
     return f;
   }
 };

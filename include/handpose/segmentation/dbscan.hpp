@@ -60,7 +60,11 @@ namespace detail {
 /// Disjoint sets over slots, with path halving; the root of a set is its smallest slot.
 class DisjointSets {
  public:
-  explicit DisjointSets(std::size_t n) : parent_(n) {
+  DisjointSets() = default;
+  explicit DisjointSets(std::size_t n) { reset(n); }
+  /// n singletons, reusing the memory.
+  void reset(std::size_t n) {
+    parent_.resize(n);
     for (std::size_t i = 0; i < n; ++i)
       parent_[i] = static_cast<std::uint32_t>(i);
   }
@@ -85,11 +89,19 @@ class DisjointSets {
   std::vector<std::uint32_t> parent_;
 };
 
+/// DBSCAN's buffers, kept between calls by a ClusterWorkspace.
+struct DbscanScratch {
+  EpsGrid grid;
+  DisjointSets sets;
+  std::vector<std::uint8_t> core, cell_core;
+  std::vector<std::uint32_t> cell_of, nearest;
+};
+
 /// Exact DBSCAN on the grid; labels per position in the input, -1 noise (components keyed by
 /// their root slot; finish_clustering orders them).
 template <point_cloud Cloud>
 Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::size_t min_points,
-                  int num_threads) {
+                  int num_threads, DbscanScratch& w) {
   Clustering out;
   out.labels.assign(in.input_size, -1);
   const std::size_t n = in.ids.size();
@@ -97,7 +109,8 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
     finish_clustering(out, cloud, in);
     return out;
   }
-  const EpsGrid grid(cloud, in.ids, eps);
+  w.grid.build(cloud, in.ids, eps);
+  const EpsGrid& grid = w.grid;
   const double eps2 = eps * eps;
   const std::size_t cells = grid.cell_count();
   // Cells are processed in fixed chunks (the same work split for every thread count).
@@ -121,7 +134,8 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
   // 1. Core points: a clique cell with min_points points is core at once; a cell whose whole
   //    neighbourhood holds fewer than min_points points has none; otherwise count, nearest
   //    rows first, stopping once min_points is reached.
-  std::vector<std::uint8_t> core(n, 0);
+  std::vector<std::uint8_t>& core = w.core;
+  core.assign(n, 0);
   const auto dense = [&](std::size_t c) {
     return grid.clique_cells() && grid.cell_end(c) - grid.cell_begin(c) >= min_points;
   };
@@ -152,8 +166,10 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
   //    nearest core point within eps (ties: the smaller input position).
   constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
   const bool clique = grid.clique_cells();
-  std::vector<std::uint32_t> cell_of(clique ? n : 0);
-  std::vector<std::uint8_t> cell_core(cells, 0);
+  std::vector<std::uint32_t>& cell_of = w.cell_of;
+  cell_of.resize(clique ? n : 0);
+  std::vector<std::uint8_t>& cell_core = w.cell_core;
+  cell_core.assign(cells, 0);
   for (std::size_t c = 0; c < cells; ++c) {
     for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) {
       cell_core[c] |= core[s];
@@ -161,8 +177,10 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
         cell_of[s] = static_cast<std::uint32_t>(c);
     }
   }
-  DisjointSets sets(clique ? cells : n);
-  std::vector<std::uint32_t> nearest(n, none);  // a non-core point's nearest core slot
+  DisjointSets& sets = w.sets;
+  sets.reset(clique ? cells : n);
+  std::vector<std::uint32_t>& nearest = w.nearest;
+  nearest.assign(n, none);  // a non-core point's nearest core slot
   for (std::size_t c = 0; c < cells; ++c) {
     const auto runs = grid.runs(c);
     const std::uint32_t a = grid.cell_begin(c);
@@ -173,7 +191,7 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
       // far pairs are found joined already and need no distance test.
       std::uint32_t root = sets.find(static_cast<std::uint32_t>(c));
       const auto link = [&](std::uint32_t o) {
-        if (cell_core[o] == 0 || sets.find(o) == root)
+        if (sets.find(o) == root)
           return;
         for (std::uint32_t s = a; s < b; ++s) {  // any close pair of core points links them
           if (core[s] == 0)
@@ -189,8 +207,10 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
       };
       for (const auto& r : runs) {
         for (std::uint32_t o = r.first_cell; o < r.last_cell; ++o) {
+          if (cell_core[o] == 0 || o == c)
+            continue;
           const int reach = grid.cell_reach(c, o);  // 0 adjacent, 1 farther, 2 out of eps
-          if ((reach == 0 && o > c) || (reach == 1 && o < c))
+          if (reach == (o > c ? 0 : 1))
             link(o);
         }
       }
@@ -242,23 +262,31 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
   }
   // 3. Labels: a core point takes its component, a border point that of its nearest core
   //    point, the rest is noise.
-  std::vector<std::int32_t> component(n, -1);
   const auto root_of = [&](std::uint32_t s) {
     return static_cast<std::int32_t>(clique ? sets.find(cell_of[s]) : sets.find(s));
   };
   for (std::uint32_t s = 0; s < n; ++s) {
+    const std::uint32_t at = in.position(grid.id_position(s));
     if (core[s] != 0)
-      component[s] = root_of(s);
+      out.labels[at] = root_of(s);
     else if (nearest[s] != none)
-      component[s] = root_of(nearest[s]);
+      out.labels[at] = root_of(nearest[s]);
   }
-  for (std::uint32_t s = 0; s < n; ++s)
-    out.labels[in.position(grid.id_position(s))] = component[s];
   finish_clustering(out, cloud, in);
   return out;
 }
 
 }  // namespace detail
+
+/// Buffers of cluster_dbscan() and euclidean_clusters() kept between calls: pass the same
+/// workspace frame after frame and, once it has grown to the largest input, a call allocates
+/// nothing but its result (on this project's VM a fresh 20k-point call spends about as long in
+/// page faults as in clustering). Holds O(n) memory of the largest input seen; not for two
+/// threads at once. Its members are implementation details.
+struct ClusterWorkspace {
+  detail::FiniteInput input;
+  detail::DbscanScratch scratch;
+};
 
 /// DBSCAN (Ester, Kriegel, Sander, Xu 1996), exact.
 ///
@@ -279,28 +307,47 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
 ///   const auto members = handpose::cluster_members(c, remaining);  // cloud indices per cluster
 /// @endcode
 template <point_cloud Cloud>
-[[nodiscard]] Clustering cluster_dbscan(const Cloud& cloud, const DbscanParams& params = {}) {
+[[nodiscard]] Clustering cluster_dbscan(const Cloud& cloud, const DbscanParams& params,
+                                        ClusterWorkspace& workspace) {
   params.validate();
-  return detail::dbscan(cloud, detail::FiniteInput::of(cloud, "cluster_dbscan"), params.eps,
-                        params.min_points, params.num_threads);
+  workspace.input.assign(cloud, "cluster_dbscan");
+  return detail::dbscan(cloud, workspace.input, params.eps, params.min_points, params.num_threads,
+                        workspace.scratch);
 }
 
 /// The same on cloud[indices]: one label per entry of `indices`.
 /// @throws std::invalid_argument for an index out of range
 template <point_cloud Cloud>
 [[nodiscard]] Clustering cluster_dbscan(const Cloud& cloud, std::span<const std::uint32_t> indices,
-                                        const DbscanParams& params = {}) {
+                                        const DbscanParams& params, ClusterWorkspace& workspace) {
   params.validate();
-  return detail::dbscan(cloud, detail::FiniteInput::of(cloud, indices, "cluster_dbscan"),
-                        params.eps, params.min_points, params.num_threads);
+  workspace.input.assign(cloud, indices, "cluster_dbscan");
+  return detail::dbscan(cloud, workspace.input, params.eps, params.min_points, params.num_threads,
+                        workspace.scratch);
+}
+
+/// cluster_dbscan() with buffers of its own (a workspace used once).
+template <point_cloud Cloud>
+[[nodiscard]] Clustering cluster_dbscan(const Cloud& cloud, const DbscanParams& params = {}) {
+  ClusterWorkspace workspace;
+  return cluster_dbscan(cloud, params, workspace);
+}
+
+/// cluster_dbscan() on cloud[indices] with buffers of its own.
+template <point_cloud Cloud>
+[[nodiscard]] Clustering cluster_dbscan(const Cloud& cloud, std::span<const std::uint32_t> indices,
+                                        const DbscanParams& params = {}) {
+  ClusterWorkspace workspace;
+  return cluster_dbscan(cloud, indices, params, workspace);
 }
 
 namespace detail {
 
 template <point_cloud Cloud>
-Clustering euclidean(const Cloud& cloud, const FiniteInput& in, const EuclideanClusterParams& p) {
+Clustering euclidean(const Cloud& cloud, const FiniteInput& in, const EuclideanClusterParams& p,
+                     DbscanScratch& w) {
   // Connected components of the tolerance graph: DBSCAN with every point core.
-  Clustering c = dbscan(cloud, in, p.tolerance, 1, p.num_threads);
+  Clustering c = dbscan(cloud, in, p.tolerance, 1, p.num_threads, w);
   // Clusters outside [min, max] points are dropped (their points become -1), as in PCL.
   std::vector<std::int32_t> keep(c.sizes.size(), -1);
   std::int32_t next = 0;
@@ -326,19 +373,40 @@ Clustering euclidean(const Cloud& cloud, const FiniteInput& in, const EuclideanC
 /// dropped (labelled -1). Numbered by size, largest first.
 template <point_cloud Cloud>
 [[nodiscard]] Clustering euclidean_clusters(const Cloud& cloud,
-                                            const EuclideanClusterParams& params = {}) {
+                                            const EuclideanClusterParams& params,
+                                            ClusterWorkspace& workspace) {
   params.validate();
-  return detail::euclidean(cloud, detail::FiniteInput::of(cloud, "euclidean_clusters"), params);
+  workspace.input.assign(cloud, "euclidean_clusters");
+  return detail::euclidean(cloud, workspace.input, params, workspace.scratch);
 }
 
 /// The same on cloud[indices]: one label per entry of `indices`.
+/// @throws std::invalid_argument for an index out of range
+template <point_cloud Cloud>
+[[nodiscard]] Clustering euclidean_clusters(const Cloud& cloud,
+                                            std::span<const std::uint32_t> indices,
+                                            const EuclideanClusterParams& params,
+                                            ClusterWorkspace& workspace) {
+  params.validate();
+  workspace.input.assign(cloud, indices, "euclidean_clusters");
+  return detail::euclidean(cloud, workspace.input, params, workspace.scratch);
+}
+
+/// euclidean_clusters() with buffers of its own.
+template <point_cloud Cloud>
+[[nodiscard]] Clustering euclidean_clusters(const Cloud& cloud,
+                                            const EuclideanClusterParams& params = {}) {
+  ClusterWorkspace workspace;
+  return euclidean_clusters(cloud, params, workspace);
+}
+
+/// euclidean_clusters() on cloud[indices] with buffers of its own.
 template <point_cloud Cloud>
 [[nodiscard]] Clustering euclidean_clusters(const Cloud& cloud,
                                             std::span<const std::uint32_t> indices,
                                             const EuclideanClusterParams& params = {}) {
-  params.validate();
-  return detail::euclidean(cloud, detail::FiniteInput::of(cloud, indices, "euclidean_clusters"),
-                           params);
+  ClusterWorkspace workspace;
+  return euclidean_clusters(cloud, indices, params, workspace);
 }
 
 }  // namespace handpose
