@@ -116,6 +116,9 @@ class EpsGrid {
     eps2_ = eps * eps;
     feps2_ = static_cast<float>(eps2_);
     band_ = static_cast<float>(1e-6 * eps * (extent + eps) + 1e-6 * eps2_);
+    fside_ = static_cast<float>(side_);
+    inv_side_ = 1.0 / side_;
+    fmargin_ = static_cast<float>(1e-6 * (extent + side_));
     // Sort by cell key (z, y, x), x fastest.
     std::vector<std::uint64_t>& keys = keys_;
     std::vector<std::uint32_t>& order = order_;
@@ -209,7 +212,8 @@ class EpsGrid {
           ++q;
         end[r] = q;
         if (q > p)
-          runs_.push_back({static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(q)});
+          runs_.push_back({static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(q),
+                           static_cast<std::int8_t>(row.dy2), static_cast<std::int8_t>(row.dz2)});
       }
     }
     run_start_.push_back(static_cast<std::uint32_t>(runs_.size()));
@@ -277,8 +281,25 @@ class EpsGrid {
     return dx * dx + dy * dy + dz * dz;
   }
   [[nodiscard]] float band() const noexcept { return band_; }
+  /// A lower bound of the float squared distance from slot s to any point of cell c (its box
+  /// widened by a rounding margin, as a cell is assigned in double).
+  [[nodiscard]] float cell_gap2(std::uint32_t s, std::size_t c) const {
+    const auto gap = [&](float v, std::int32_t cell) {
+      const float lo = static_cast<float>(cell) * fside_ - fmargin_;
+      const float hi = lo + fside_ + 2.0f * fmargin_;
+      return v < lo ? lo - v : (v > hi ? v - hi : 0.0f);
+    };
+    const float gx = gap(fx_[s], cell_x_[c]);
+    const float gy = gap(fy_[s], cell_y_[c]);
+    const float gz = gap(fz_[s], cell_z_[c]);
+    return gx * gx + gy * gy + gz * gz;
+  }
   /// 0 when cells a and b are within one cell of each other on every axis; 1 when farther
   /// but their boxes are within eps; 2 when no point of one is within eps of the other.
+  /// Cell c's coordinates on the grid.
+  [[nodiscard]] std::int32_t cell_x(std::size_t c) const { return cell_x_[c]; }
+  [[nodiscard]] std::int32_t cell_y(std::size_t c) const { return cell_y_[c]; }
+  [[nodiscard]] std::int32_t cell_z(std::size_t c) const { return cell_z_[c]; }
   [[nodiscard]] int cell_reach(std::size_t a, std::size_t b) const {
     const int dx = cell_x_[b] - cell_x_[a];
     const int dy = cell_y_[b] - cell_y_[a];
@@ -303,6 +324,7 @@ class EpsGrid {
   /// slots [cell_begin(first_cell), cell_begin(last_cell)).
   struct Run {
     std::uint32_t first_cell, last_cell;
+    std::int8_t dy2, dz2;  ///< its super-row's offset from the cell's (each -1, 0 or 1)
   };
   /// The runs of cells that hold every point within eps of any point of cell c (c's own run
   /// first; a few cells farther than eps come along).
@@ -312,7 +334,8 @@ class EpsGrid {
 
  private:
   [[nodiscard]] std::int64_t coord(double v, int axis) const {
-    const auto c = static_cast<std::int64_t>(std::floor((v - origin_[axis]) / side_));
+    // v >= origin (the bounding box's corner): truncation is floor, without a libm call.
+    const auto c = static_cast<std::int64_t>((v - origin_[axis]) * inv_side_);
     return std::clamp<std::int64_t>(c, 0, dims_[static_cast<std::size_t>(axis)] - 1);
   }
   // Cells sorted by super-row (pairs of y and z rows), then x, then the 2 x 2 position in the
@@ -328,8 +351,10 @@ class EpsGrid {
   double eps2_ = 0.0;
   float feps2_ = 0.0f;
   float band_ = 0.0f;
-  std::vector<float> fx_, fy_, fz_;  // by slot, relative to origin_, padded
+  float fside_ = 1.0f, fmargin_ = 0.0f;  // cell side and a rounding margin, in float
+  std::vector<float> fx_, fy_, fz_;      // by slot, relative to origin_, padded
   double side_ = 1.0;
+  double inv_side_ = 1.0;
   bool clique_ = true;
   int reach_ = 2;
   std::array<std::int64_t, 3> dims_{1, 1, 1};

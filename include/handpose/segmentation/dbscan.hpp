@@ -205,7 +205,28 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
           }
         }
       };
+      // A run's super-row lies wholly before or after c's in the sweep, or is c's own. One
+      // after c's holds adjacent cells only when the parity of c's row allows (the super-row
+      // above an odd y holds y + 1, not y - 1), and only within one cell along x.
+      const auto adjacent_possible = [](int d2, std::int32_t v) {
+        return d2 == 0 || (d2 > 0 ? (v & 1) == 1 : (v & 1) == 0);
+      };
+      const std::int32_t cx = grid.cell_x(c);
       for (const auto& r : runs) {
+        const int order = r.dz2 != 0 ? r.dz2 : r.dy2;  // < 0 before c's super-row, > 0 after
+        if (order > 0) {
+          if (!adjacent_possible(r.dy2, grid.cell_y(c)) ||
+              !adjacent_possible(r.dz2, grid.cell_z(c)))
+            continue;
+          for (std::uint32_t o = r.first_cell; o < r.last_cell; ++o) {
+            const std::int32_t ox = grid.cell_x(o);
+            if (ox > cx + 1)
+              break;
+            if (ox >= cx - 1 && cell_core[o] != 0 && grid.cell_reach(c, o) == 0)
+              link(o);
+          }
+          continue;
+        }
         for (std::uint32_t o = r.first_cell; o < r.last_cell; ++o) {
           if (cell_core[o] == 0 || o == c)
             continue;
@@ -240,21 +261,26 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
       std::uint32_t best_pos = none;
       const float limit = static_cast<float>(eps2) + grid.band();
       for (const auto& r : runs) {
-        for (std::uint32_t t = slots(r).first; t < slots(r).second; ++t) {
-          if (core[t] == 0)
+        for (std::uint32_t o = r.first_cell; o < r.last_cell; ++o) {
+          // Cells without a core point, or farther than eps or the best so far, are skipped.
+          if (cell_core[o] == 0 || grid.cell_gap2(s, o) > std::min(limit, best_f + grid.band()))
             continue;
-          const float f = grid.approx_d2(s, t);
-          if (f > limit || f > best_f + grid.band())
-            continue;
-          const double d2 = grid.exact_d2(s, t);
-          if (d2 > eps2 || d2 > best)
-            continue;
-          const std::uint32_t pos = in.position(grid.id_position(t));
-          if (d2 < best || pos < best_pos) {
-            best = d2;
-            best_f = f;
-            best_pos = pos;
-            nearest[s] = t;
+          for (std::uint32_t t = grid.cell_begin(o); t < grid.cell_end(o); ++t) {
+            if (core[t] == 0)
+              continue;
+            const float f = grid.approx_d2(s, t);
+            if (f > limit || f > best_f + grid.band())
+              continue;
+            const double d2 = grid.exact_d2(s, t);
+            if (d2 > eps2 || d2 > best)
+              continue;
+            const std::uint32_t pos = in.position(grid.id_position(t));
+            if (d2 < best || pos < best_pos) {
+              best = d2;
+              best_f = f;
+              best_pos = pos;
+              nearest[s] = t;
+            }
           }
         }
       }
