@@ -14,7 +14,10 @@ add_executable(handpose_tests
   registration/stochastic_icp_test.cpp
   segmentation/plane_ransac_test.cpp
   segmentation/remove_planes_test.cpp
-  segmentation/clustering_test.cpp)
+  segmentation/clustering_test.cpp
+  synth/hand_test.cpp
+  synth/camera_test.cpp
+  synth/templates_test.cpp)
 target_include_directories(handpose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(handpose_tests PRIVATE handpose::handpose Catch2::Catch2WithMain)
 target_compile_definitions(handpose_tests PRIVATE

@@ -10,3 +10,4 @@
 #include <handpose/registration.hpp>
 #include <handpose/search.hpp>
 #include <handpose/segmentation.hpp>
+#include <handpose/synth.hpp>

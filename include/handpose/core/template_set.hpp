@@ -1,0 +1,92 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace handpose {
+
+/// What a template shows.
+enum class TemplateKind : std::uint8_t {
+  gesture,      ///< a hand pose (palm, fist, gun, the approach poses, ...)
+  object,       ///< an object alone (ball, bottle)
+  interaction,  ///< a hand holding an object, as one cloud
+};
+
+[[nodiscard]] inline const char* kind_name(TemplateKind k) noexcept {
+  switch (k) {
+    case TemplateKind::object:
+      return "object";
+    case TemplateKind::interaction:
+      return "interaction";
+    case TemplateKind::gesture:
+      break;
+  }
+  return "gesture";
+}
+
+/// A template: a cloud in the frame of the thing it shows (the hand's frame for gestures and
+/// interactions, the object's for objects), and the pose it was seen at.
+struct Template {
+  std::string name;
+  TemplateKind kind = TemplateKind::gesture;
+  std::vector<Eigen::Vector3f> cloud;  ///< [m] model frame
+  /// Where the template's view placed it: model frame -> camera frame.
+  Eigen::Isometry3d T_camera_model = Eigen::Isometry3d::Identity();
+};
+
+/// The templates a matcher chooses among: built in (synth::make_templates) or the user's own
+/// clouds (scans of a real hand, say). Names are unique.
+struct TemplateSet {
+  std::vector<Template> templates;
+
+  /// Adds a template.
+  /// @throws std::invalid_argument for an empty name, a name already present, an empty cloud
+  ///         or a non-finite point (nothing is added then)
+  void add(Template t) {
+    if (t.name.empty())
+      throw std::invalid_argument("TemplateSet::add: a template needs a name");
+    if (find(t.name) != nullptr)
+      throw std::invalid_argument("TemplateSet::add: a template named \"" + t.name + "\" exists");
+    if (t.cloud.empty())
+      throw std::invalid_argument("TemplateSet::add: template \"" + t.name + "\" has no points");
+    for (const auto& p : t.cloud) {
+      if (!p.allFinite()) {
+        throw std::invalid_argument("TemplateSet::add: template \"" + t.name +
+                                    "\" has a non-finite point");
+      }
+    }
+    templates.push_back(std::move(t));
+  }
+  [[nodiscard]] const Template* find(std::string_view name) const {
+    for (const auto& t : templates) {
+      if (t.name == name)
+        return &t;
+    }
+    return nullptr;
+  }
+  /// @throws std::invalid_argument when there is no template of that name
+  [[nodiscard]] const Template& at(std::string_view name) const {
+    if (const Template* t = find(name))
+      return *t;
+    throw std::invalid_argument("TemplateSet::at: no template named \"" + std::string(name) + "\"");
+  }
+  [[nodiscard]] std::vector<const Template*> of_kind(TemplateKind k) const {
+    std::vector<const Template*> out;
+    for (const auto& t : templates) {
+      if (t.kind == k)
+        out.push_back(&t);
+    }
+    return out;
+  }
+  [[nodiscard]] std::size_t size() const noexcept { return templates.size(); }
+};
+
+}  // namespace handpose

@@ -1,0 +1,256 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <handpose/core/random.hpp>
+#include <handpose/synth/camera.hpp>
+#include <handpose/synth/hand.hpp>
+#include <handpose/synth/objects.hpp>
+#include <handpose/synth/templates.hpp>
+
+namespace handpose::synth {
+
+/// Parameters of make_sequence().
+struct SequenceParams {
+  std::uint64_t seed = 0;      ///< the sensor noise of every frame derives from it
+  double hand_distance = 1.8;  ///< [m] the hand's (and the object's) distance from the camera
+  double noise_scale = 1.0;    ///< multiplies the sensor noise (0 = noise-free depth)
+  int frames = 0;              ///< 0 = the sequence's own length (divided by `speed`)
+  double speed = 1.0;          ///< > 1 moves faster: the same script in fewer frames
+  double wall_distance = 2.0;  ///< [m] pushed back to hand_distance + 0.2 when closer
+  DepthCamera camera{};        ///< its sensor model, with noise_scale applied
+  HandDimensions hand{};
+  ObjectDimensions objects{};
+
+  void validate() const {
+    camera.validate();
+    hand.validate();
+    objects.validate();
+    if (!(hand_distance >= camera.min_range + 0.1 && hand_distance <= camera.max_range - 0.3))
+      throw std::invalid_argument(
+          "SequenceParams: hand_distance must lie within the camera's range");
+    if (!(noise_scale >= 0.0) || !std::isfinite(noise_scale))
+      throw std::invalid_argument("SequenceParams: noise_scale must be >= 0 and finite");
+    if (frames < 0)
+      throw std::invalid_argument("SequenceParams: frames must be >= 0");
+    if (!(speed > 0.0) || !std::isfinite(speed))
+      throw std::invalid_argument("SequenceParams: speed must be > 0 and finite");
+    if (!(wall_distance > 0.0) || !std::isfinite(wall_distance))
+      throw std::invalid_argument("SequenceParams: wall_distance must be > 0 and finite");
+  }
+};
+
+/// The ground truth of one frame (camera frame, metres).
+struct FrameTruth {
+  std::string gesture;  ///< the hand's named pose (the template that should win)
+  Eigen::Isometry3d T_camera_hand = Eigen::Isometry3d::Identity();
+  std::string object;  ///< "ball", "bottle", or empty
+  Eigen::Isometry3d T_camera_object = Eigen::Isometry3d::Identity();
+  bool touching = false;  ///< the hand holds the object (the interaction template should win)
+  HandJoints joints;      ///< the hand's joints in the camera frame
+};
+
+struct SequenceFrame {
+  int index = 0;
+  double time = 0.0;  ///< [s] at 30 Hz
+  Scene scene;        ///< camera frame
+  FrameTruth truth;
+};
+
+/// A scripted sequence: the scenes and their truth; render(i) makes frame i's depth image
+/// (with its label image as the ground-truth segmentation).
+struct Sequence {
+  std::string name;
+  DepthCamera camera;
+  std::uint64_t seed = 0;
+  std::vector<SequenceFrame> frames;
+
+  [[nodiscard]] std::size_t size() const noexcept { return frames.size(); }
+  /// Frame i rendered; the same (sequence, i) gives the same frame.
+  /// @throws std::out_of_range for i >= size()
+  [[nodiscard]] DepthFrame render(std::size_t i) const {
+    return camera.render(frames.at(i).scene, splitmix64(seed + i));
+  }
+};
+
+/// The names make_sequence() knows.
+[[nodiscard]] inline const std::vector<std::string>& sequence_names() {
+  static const std::vector<std::string> n{"static", "rotate", "ball", "bottle", "gestures"};
+  return n;
+}
+
+namespace detail {
+
+inline constexpr double frame_rate = 30.0;
+
+inline Eigen::Matrix3d axis_rotation(const Eigen::Vector3d& axis, double angle) {
+  return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
+}
+
+/// A triangle wave 0 -> 1 -> -1 -> 0 over s in [0, 1].
+inline double sweep(double s) {
+  s = s - std::floor(s);
+  if (s < 0.25)
+    return 4.0 * s;
+  if (s < 0.75)
+    return 2.0 - 4.0 * s;
+  return 4.0 * s - 4.0;
+}
+
+}  // namespace detail
+
+/// A named sequence at 30 Hz (see sequence_names()):
+/// - "static": palm, gun and fist in turn, 2 s each, with small motions (+-1 cm, +-6 deg): the
+///   paper's first experiment. 180 frames.
+/// - "rotate": the palm turning about the vertical axis to +-75 deg, then about the viewing
+///   axis to +-75 deg: the paper's second. 180 frames.
+/// - "ball", "bottle": the object on a table; the hand reaches in from the right through
+///   approach_1, approach_2, approach_3, grasps (grasp_ball / grasp_bottle, touching) and
+///   lifts the object 15 cm. 150 frames.
+/// - "gestures": every named pose in turn, 20 frames each, with small motions.
+/// The scene: a wall at wall_distance (facing the camera), a table for the grasping
+/// sequences (its top 25 cm below the optical axis), the hand with its forearm.
+/// @throws std::invalid_argument for an unknown name or bad parameters
+[[nodiscard]] inline Sequence make_sequence(std::string_view name, const SequenceParams& p = {}) {
+  p.validate();
+  const std::string n(name);
+  if (std::find(sequence_names().begin(), sequence_names().end(), n) == sequence_names().end()) {
+    std::string known;
+    for (const auto& s : sequence_names())
+      known += (known.empty() ? "" : ", ") + s;
+    throw std::invalid_argument("make_sequence: unknown sequence \"" + n + "\" (known: " + known +
+                                ")");
+  }
+  const HandModel model(p.hand);
+  Sequence seq;
+  seq.name = n;
+  seq.seed = p.seed;
+  seq.camera = p.camera;
+  seq.camera.sensor.noise_scale *= p.noise_scale;
+  const double d = p.hand_distance;
+  const double wall = std::max(p.wall_distance, d + 0.2);
+  const bool grasping = n == "ball" || n == "bottle";
+  const double table_y = 0.25;
+  Scene background;
+  background.add(Primitive::plane({0.0, 0.0, wall}, {0.0, 0.0, -1.0}, Label::wall));
+  if (grasping) {
+    const double z0 = d - 0.45;
+    background.add(Primitive::plane({0.0, table_y, (z0 + wall) / 2}, {0.0, -1.0, 0.0}, Label::table,
+                                    Eigen::Vector3d::UnitX(), 0.6, (wall - z0) / 2));
+  }
+  int default_frames = 180;
+  if (grasping)
+    default_frames = 150;
+  if (n == "gestures")
+    default_frames = 20 * static_cast<int>(HandPose::names().size());
+  const int frames = p.frames > 0
+                         ? p.frames
+                         : std::max(1, static_cast<int>(std::lround(default_frames / p.speed)));
+  const double duration = default_frames / detail::frame_rate;  // [s] of script time
+  constexpr double deg = std::numbers::pi / 180.0;
+
+  // The grasping script: the object's resting pose and the hand's grasp pose.
+  const bool ball = n == "ball";
+  Eigen::Isometry3d T_hand_object = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_rest = Eigen::Isometry3d::Identity();  // camera <- object, on the table
+  if (grasping) {
+    T_hand_object =
+        grasp_placement(model.joints(HandPose::named(ball ? "grasp_ball" : "grasp_bottle")), ball,
+                        p.objects, p.hand);
+    const double lift = ball ? p.objects.ball_radius : p.objects.bottle_height() / 2;
+    T_rest.linear() = grasp_orientation(n) * T_hand_object.linear();
+    T_rest.translation() = Eigen::Vector3d(-0.05, table_y - lift, d);
+  }
+
+  seq.frames.reserve(static_cast<std::size_t>(frames));
+  for (int i = 0; i < frames; ++i) {
+    const double s = frames > 1 ? static_cast<double>(i) / frames : 0.0;  // script phase [0, 1)
+    const double t = s * duration;                                        // script time [s]
+    SequenceFrame f;
+    f.index = i;
+    f.time = i / detail::frame_rate;
+    FrameTruth& truth = f.truth;
+    Eigen::Isometry3d T_hand = canonical_view(d);
+    // Small motions: a slow wobble of the hand about its centre.
+    const auto wobble = [&](double phase) {
+      Eigen::Isometry3d W = Eigen::Isometry3d::Identity();
+      W.linear() =
+          detail::axis_rotation(Eigen::Vector3d::UnitY(), 6 * deg * std::sin(1.9 * t + phase)) *
+          detail::axis_rotation(Eigen::Vector3d::UnitZ(), 4 * deg * std::sin(1.3 * t + phase));
+      W.translation() =
+          Eigen::Vector3d(0.010 * std::sin(1.7 * t + phase), 0.008 * std::sin(1.1 * t),
+                          0.006 * std::sin(0.9 * t + phase));
+      return W;
+    };
+    if (n == "static" || n == "gestures") {
+      const auto& names =
+          n == "static" ? std::vector<std::string>{"palm", "gun", "fist"} : HandPose::names();
+      const auto k = std::min(names.size() - 1, static_cast<std::size_t>(s * names.size()));
+      truth.gesture = names[k];
+      const Eigen::Isometry3d W = wobble(static_cast<double>(k));
+      T_hand.linear() = W.linear() * T_hand.linear();
+      T_hand.translation() += W.translation();
+    } else if (n == "rotate") {
+      truth.gesture = "palm";
+      const bool first = s < 0.5;
+      const double a = 75 * deg * detail::sweep(first ? 2 * s : 2 * s - 1);
+      const Eigen::Vector3d axis = first ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+      T_hand.linear() = detail::axis_rotation(axis, a) * T_hand.linear();
+    } else {
+      // Phases: approach_1 [0, .25), approach_2 [.25, .45), approach_3 [.45, .6), grasp
+      // [.6, .75), lift [.75, 1). The hand closes in along +x from 25 cm to contact.
+      const Eigen::Isometry3d T_grasp_hand = T_rest * T_hand_object.inverse();
+      Eigen::Isometry3d T_object = T_rest;
+      double gap = 0.0;
+      const auto lerp = [](double a, double b, double u) {
+        return a + (b - a) * std::clamp(u, 0.0, 1.0);
+      };
+      if (s < 0.25) {
+        truth.gesture = "approach_1";
+        gap = lerp(0.25, 0.15, s / 0.25);
+      } else if (s < 0.45) {
+        truth.gesture = "approach_2";
+        gap = lerp(0.15, 0.08, (s - 0.25) / 0.2);
+      } else if (s < 0.6) {
+        truth.gesture = "approach_3";
+        gap = lerp(0.08, 0.04, (s - 0.45) / 0.15);
+      } else {
+        truth.gesture = ball ? "grasp_ball" : "grasp_bottle";
+        truth.touching = true;
+        if (s >= 0.75)
+          T_object.translation().y() -= lerp(0.0, 0.15, (s - 0.75) / 0.25);
+      }
+      T_hand =
+          truth.touching ? Eigen::Isometry3d(T_object * T_hand_object.inverse()) : T_grasp_hand;
+      T_hand.translation().x() += gap;
+      T_hand.translation().y() -= gap * 0.3;
+      truth.object = n;
+      truth.T_camera_object = T_object;
+      f.scene.add((ball ? make_ball(p.objects) : make_bottle(p.objects)).transformed(T_object));
+    }
+    truth.T_camera_hand = T_hand;
+    HandPose pose = HandPose::named(truth.gesture);
+    // Reaching from the right, the wrist is extended so the forearm comes from the right and
+    // from the camera's side (the wrist moves only the forearm: the hand's shape is the pose's).
+    if (grasping)
+      pose[Dof::wrist_flexion] = -60 * deg;
+    truth.joints = model.joints(pose).transformed(T_hand);
+    f.scene.add(model.primitives(pose, true).transformed(T_hand));
+    f.scene.add(background);
+    seq.frames.push_back(std::move(f));
+  }
+  return seq;
+}
+
+}  // namespace handpose::synth
