@@ -231,3 +231,28 @@ TEST_CASE("sequences: scripted truth, reproducible frames, label images", "[synt
   CHECK_THROWS_WITH(make_sequence("static", {.speed = 0.0}), Contains("speed"));
   CHECK_THROWS(ball.render(ball.size()));
 }
+
+TEST_CASE("make_scene: wall, table, hand with forearm, object", "[synth]") {
+  SceneSpec spec;
+  spec.table = true;
+  spec.object = "bottle";
+  spec.T_camera_object = upright_view(1.6);
+  spec.T_camera_object.translation() = Eigen::Vector3d(-0.15, 0.25 - 0.105, 1.6);
+  const DepthFrame f = DepthCamera{}.render(make_scene(spec), 2);
+  for (const Label l : {Label::wall, Label::table, Label::hand, Label::arm, Label::object}) {
+    INFO(label_name(l));
+    CHECK(f.indices_of(l).size() > 300);
+  }
+  spec.forearm = false;
+  spec.hand = false;
+  spec.table = false;
+  spec.object.clear();
+  const DepthFrame bare = DepthCamera{}.render(make_scene(spec), 2);
+  CHECK(bare.indices_of(Label::wall).size() == bare.finite_count());
+  spec.object = "cup";
+  CHECK_THROWS_WITH(make_scene(spec), Contains("object"));
+  spec.object.clear();
+  spec.table = true;
+  spec.wall_distance = 1.0;
+  CHECK_THROWS_WITH(make_scene(spec), Contains("table"));
+}

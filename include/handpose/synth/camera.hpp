@@ -377,21 +377,30 @@ struct DepthCamera {
           if (prims[static_cast<std::size_t>(k)].shape() != Primitive::Shape::plane &&
               hit.normal.dot(projector - P) <= 0.0)
             continue;
-          Eigen::Vector3d e = P - projector;
-          const double L = std::sqrt(e.squaredNorm());
-          e *= 1.0 / L;
-          const double iz = 1.0 / P.z();
-          const Eigen::Vector2d pp(cx + fx * (P.x() - s.baseline) * iz, cy + fy * P.y() * iz);
+          // P seen from the projector: the same image row, shifted left by the disparity
+          // (P lies on the ray through (u + ju, v + jv)).
+          const double pu_f = u + ju - fx * s.baseline / P.z();
+          const double pv_f = v + jv;
           // Floor of a pixel coordinate (any negative one is off the image anyway).
           const auto pixel = [](double x) {
             return x >= 0.0 && x < 1e9 ? static_cast<int>(x) : -1;
           };
-          const int pu = pixel(pp.x());
-          const int pv = pixel(pp.y());
-          const double t_max = L * (1.0 - 1e-7) - 1e-5;
+          const int pu = pixel(pu_f);
+          const int pv = pixel(pv_f);
+          // The direction to P is normalised only when some primitive may be in the way.
+          Eigen::Vector3d e = Eigen::Vector3d::Zero();
+          double t_max = 0.0;
           bool blocked = false;
           candidates(proj_bins, pu, pv, [&](std::uint16_t j) {
-            blocked = j != k && may_hit(j, projector, e, t_max) &&
+            if (j == k)
+              return false;
+            if (t_max == 0.0) {
+              e = P - projector;
+              const double L = std::sqrt(e.squaredNorm());
+              e *= 1.0 / L;
+              t_max = L * (1.0 - 1e-7) - 1e-5;
+            }
+            blocked = may_hit(j, projector, e, t_max) &&
                       prims[j].intersect(projector, e, 1e-9, t_max).has_value();
             return blocked;
           });

@@ -84,6 +84,48 @@ struct Sequence {
   }
 };
 
+/// A scene of the kind the paper's experiments show, in the camera frame.
+struct SceneSpec {
+  double wall_distance = 2.0;  ///< [m] a wall facing the camera; <= 0: none
+  /// A table top `table_height` below the optical axis (camera y points down), reaching from
+  /// `table_near` to the wall, 1.2 m wide.
+  bool table = false;
+  double table_height = 0.25;
+  double table_near = 1.35;
+  bool hand = true;
+  HandPose pose = HandPose::named("palm");
+  Eigen::Isometry3d T_camera_hand = canonical_view(1.8);
+  bool forearm = true;
+  std::string object;  ///< "", "ball" or "bottle"
+  Eigen::Isometry3d T_camera_object = Eigen::Isometry3d::Identity();
+};
+
+/// The primitives of `spec` (the hand shaped by `model`, the objects by `objects`).
+/// @throws std::invalid_argument for an unknown object or a table without a wall beyond it
+[[nodiscard]] inline Scene make_scene(const SceneSpec& spec, const HandModel& model = HandModel{},
+                                      const ObjectDimensions& objects = {}) {
+  Scene s;
+  if (!spec.object.empty()) {
+    if (spec.object != "ball" && spec.object != "bottle")
+      throw std::invalid_argument("make_scene: object must be \"\", \"ball\" or \"bottle\"");
+    s.add((spec.object == "ball" ? make_ball(objects) : make_bottle(objects))
+              .transformed(spec.T_camera_object));
+  }
+  if (spec.hand)
+    s.add(model.primitives(spec.pose, spec.forearm).transformed(spec.T_camera_hand));
+  const double wall = spec.wall_distance;
+  if (wall > 0.0)
+    s.add(Primitive::plane({0.0, 0.0, wall}, {0.0, 0.0, -1.0}, Label::wall));
+  if (spec.table) {
+    if (!(wall > spec.table_near))
+      throw std::invalid_argument("make_scene: a table needs a wall beyond table_near");
+    s.add(Primitive::plane({0.0, spec.table_height, (spec.table_near + wall) / 2}, {0.0, -1.0, 0.0},
+                           Label::table, Eigen::Vector3d::UnitX(), 0.6,
+                           (wall - spec.table_near) / 2));
+  }
+  return s;
+}
+
 /// The names make_sequence() knows.
 [[nodiscard]] inline const std::vector<std::string>& sequence_names() {
   static const std::vector<std::string> n{"static", "rotate", "ball", "bottle", "gestures"};
@@ -142,13 +184,6 @@ inline double sweep(double s) {
   const double wall = std::max(p.wall_distance, d + 0.2);
   const bool grasping = n == "ball" || n == "bottle";
   const double table_y = 0.25;
-  Scene background;
-  background.add(Primitive::plane({0.0, 0.0, wall}, {0.0, 0.0, -1.0}, Label::wall));
-  if (grasping) {
-    const double z0 = d - 0.45;
-    background.add(Primitive::plane({0.0, table_y, (z0 + wall) / 2}, {0.0, -1.0, 0.0}, Label::table,
-                                    Eigen::Vector3d::UnitX(), 0.6, (wall - z0) / 2));
-  }
   int default_frames = 180;
   if (grasping)
     default_frames = 150;
@@ -237,7 +272,6 @@ inline double sweep(double s) {
       T_hand.translation().y() -= gap * 0.3;
       truth.object = n;
       truth.T_camera_object = T_object;
-      f.scene.add((ball ? make_ball(p.objects) : make_bottle(p.objects)).transformed(T_object));
     }
     truth.T_camera_hand = T_hand;
     HandPose pose = HandPose::named(truth.gesture);
@@ -246,8 +280,16 @@ inline double sweep(double s) {
     if (grasping)
       pose[Dof::wrist_flexion] = -60 * deg;
     truth.joints = model.joints(pose).transformed(T_hand);
-    f.scene.add(model.primitives(pose, true).transformed(T_hand));
-    f.scene.add(background);
+    SceneSpec spec;
+    spec.wall_distance = wall;
+    spec.table = grasping;
+    spec.table_height = table_y;
+    spec.table_near = d - 0.45;
+    spec.pose = pose;
+    spec.T_camera_hand = T_hand;
+    spec.object = truth.object;
+    spec.T_camera_object = truth.T_camera_object;
+    f.scene = make_scene(spec, model, p.objects);
     seq.frames.push_back(std::move(f));
   }
   return seq;
