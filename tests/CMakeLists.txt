@@ -17,7 +17,8 @@ add_executable(handpose_tests
   segmentation/clustering_test.cpp
   synth/hand_test.cpp
   synth/camera_test.cpp
-  synth/templates_test.cpp)
+  synth/templates_test.cpp
+  matching/matcher_test.cpp)
 target_include_directories(handpose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(handpose_tests PRIVATE handpose::handpose Catch2::Catch2WithMain)
 target_compile_definitions(handpose_tests PRIVATE

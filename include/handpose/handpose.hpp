@@ -11,3 +11,4 @@
 #include <handpose/search.hpp>
 #include <handpose/segmentation.hpp>
 #include <handpose/synth.hpp>
+#include <handpose/matching.hpp>

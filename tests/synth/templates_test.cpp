@@ -22,6 +22,15 @@ const handpose::TemplateSet& templates() {
   return t;
 }
 
+handpose::Template user_template(std::string name, std::vector<Eigen::Vector3f> cloud,
+                                 TemplateKind kind = TemplateKind::gesture) {
+  handpose::Template t;
+  t.name = std::move(name);
+  t.kind = kind;
+  t.cloud = std::move(cloud);
+  return t;
+}
+
 Eigen::Vector3d centroid(const std::vector<Eigen::Vector3f>& pts) {
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (const auto& p : pts)
@@ -41,7 +50,7 @@ TEST_CASE("make_templates: every gesture, both objects and both interactions", "
     // In the hand frame: the points lie on the hand (palm centre at the origin, fingers up).
     const Eigen::Vector3d c = centroid(t.cloud);
     CHECK(c.norm() < 0.08);
-    CHECK(t.T_camera_model.isApprox(canonical_view(1.8)));
+    CHECK(t.T_camera_model.isApprox(template_view(n, 1.8)));
   }
   CHECK(set.at("ball").kind == TemplateKind::object);
   CHECK(set.at("bottle").kind == TemplateKind::object);
@@ -138,14 +147,13 @@ TEST_CASE("templates: downsampling, the sensor model, and bad parameters", "[syn
   far.distance = 5.0;
   CHECK_THROWS_WITH(make_templates(far), Contains("distance"));
   handpose::TemplateSet user;
-  CHECK_THROWS_WITH(user.add({"", TemplateKind::gesture, {Eigen::Vector3f::Zero()}}),
-                    Contains("name"));
-  CHECK_THROWS_WITH(user.add({"a", TemplateKind::gesture, {}}), Contains("no points"));
+  CHECK_THROWS_WITH(user.add(user_template("", {Eigen::Vector3f::Zero()})), Contains("name"));
+  CHECK_THROWS_WITH(user.add(user_template("a", {})), Contains("no points"));
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  CHECK_THROWS_WITH(user.add({"a", TemplateKind::gesture, {Eigen::Vector3f(nan, 0, 0)}}),
+  CHECK_THROWS_WITH(user.add(user_template("a", {Eigen::Vector3f(nan, 0, 0)})),
                     Contains("non-finite"));
-  user.add({"a", TemplateKind::object, {Eigen::Vector3f::Zero()}});
-  CHECK_THROWS_WITH(user.add({"a", TemplateKind::object, {Eigen::Vector3f::Zero()}}),
+  user.add(user_template("a", {Eigen::Vector3f::Zero()}, TemplateKind::object));
+  CHECK_THROWS_WITH(user.add(user_template("a", {Eigen::Vector3f::Zero()}, TemplateKind::object)),
                     Contains("exists"));
   CHECK(user.size() == 1);
 }

@@ -40,6 +40,10 @@ struct Template {
   std::vector<Eigen::Vector3f> cloud;  ///< [m] model frame
   /// Where the template's view placed it: model frame -> camera frame.
   Eigen::Isometry3d T_camera_model = Eigen::Isometry3d::Identity();
+  /// Interactions: the object held ("ball", "bottle") and its pose in the model (hand) frame,
+  /// so a fitted interaction gives the object's pose too.
+  std::string object;
+  Eigen::Isometry3d T_model_object = Eigen::Isometry3d::Identity();
 };
 
 /// The templates a matcher chooses among: built in (synth::make_templates) or the user's own

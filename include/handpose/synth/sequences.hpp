@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <tuple>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -57,8 +59,10 @@ struct FrameTruth {
   Eigen::Isometry3d T_camera_hand = Eigen::Isometry3d::Identity();
   std::string object;  ///< "ball", "bottle", or empty
   Eigen::Isometry3d T_camera_object = Eigen::Isometry3d::Identity();
-  bool touching = false;  ///< the hand holds the object (the interaction template should win)
-  HandJoints joints;      ///< the hand's joints in the camera frame
+  /// The hand's surface within 1 cm of the object's (they form one cluster): the interaction
+  /// template should win.
+  bool touching = false;
+  HandJoints joints;  ///< the hand's joints in the camera frame
 };
 
 struct SequenceFrame {
@@ -125,6 +129,58 @@ struct SceneSpec {
   }
   return s;
 }
+
+namespace detail {
+
+/// Distance between segments [a0, a1] and [b0, b1].
+inline double segment_distance(const Eigen::Vector3d& a0, const Eigen::Vector3d& a1,
+                               const Eigen::Vector3d& b0, const Eigen::Vector3d& b1) {
+  // Sampled finely along one segment, exact to the other: ample for contact at the mm level.
+  const Eigen::Vector3d ab = b1 - b0;
+  const double len2 = ab.squaredNorm();
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i <= 64; ++i) {
+    const Eigen::Vector3d p = a0 + (a1 - a0) * (i / 64.0);
+    const double s = len2 > 0.0 ? std::clamp((p - b0).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    best = std::min(best, (p - b0 - s * ab).norm());
+  }
+  return best;
+}
+
+/// A primitive as a swept sphere (segment and radius) for contact tests: exact for spheres,
+/// capsules and cylinders, the inscribed long axis for boxes and ellipsoids.
+inline std::tuple<Eigen::Vector3d, Eigen::Vector3d, double> swept(const Primitive& p) {
+  using S = Primitive::Shape;
+  if (p.shape() == S::sphere)
+    return {p.a(), p.a(), p.radius()};
+  if (p.shape() == S::capsule || p.shape() == S::cylinder)
+    return {p.a(), p.b(), p.radius()};
+  Eigen::Index k = 0;
+  p.half().maxCoeff(&k);
+  Eigen::Vector3d h = p.half();
+  const Eigen::Vector3d axis = p.axes().col(k) * (h[k] - std::min({h.x(), h.y(), h.z()}));
+  h[k] = std::numeric_limits<double>::infinity();
+  return {p.a() - axis, p.a() + axis, h.minCoeff()};
+}
+
+/// The gap between the surfaces of two sets of primitives (<= 0 where they overlap).
+inline double contact_gap(const Scene& a, const Scene& b) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& pa : a.primitives) {
+    if (!pa.bounded() || pa.shape() == Primitive::Shape::plane)
+      continue;
+    const auto [a0, a1, ra] = swept(pa);
+    for (const auto& pb : b.primitives) {
+      if (!pb.bounded() || pb.shape() == Primitive::Shape::plane)
+        continue;
+      const auto [b0, b1, rb] = swept(pb);
+      best = std::min(best, segment_distance(a0, a1, b0, b1) - ra - rb);
+    }
+  }
+  return best;
+}
+
+}  // namespace detail
 
 /// The names make_sequence() knows.
 [[nodiscard]] inline const std::vector<std::string>& sequence_names() {
@@ -203,8 +259,9 @@ inline double sweep(double s) {
     T_hand_object =
         grasp_placement(model.joints(HandPose::named(ball ? "grasp_ball" : "grasp_bottle")), ball,
                         p.objects, p.hand);
-    const double lift = ball ? p.objects.ball_radius : p.objects.bottle_height() / 2;
-    T_rest.linear() = grasp_orientation(n) * T_hand_object.linear();
+    // The ball rests on the table; the bottle lies on it (its axis horizontal).
+    const double lift = ball ? p.objects.ball_radius : p.objects.bottle_radius;
+    T_rest.linear() = grasp_orientation() * T_hand_object.linear();
     T_rest.translation() = Eigen::Vector3d(-0.05, table_y - lift, d);
   }
 
@@ -233,6 +290,7 @@ inline double sweep(double s) {
           n == "static" ? std::vector<std::string>{"palm", "gun", "fist"} : HandPose::names();
       const auto k = std::min(names.size() - 1, static_cast<std::size_t>(s * names.size()));
       truth.gesture = names[k];
+      T_hand = template_view(truth.gesture, d);
       const Eigen::Isometry3d W = wobble(static_cast<double>(k));
       T_hand.linear() = W.linear() * T_hand.linear();
       T_hand.translation() += W.translation();
@@ -248,6 +306,7 @@ inline double sweep(double s) {
       const Eigen::Isometry3d T_grasp_hand = T_rest * T_hand_object.inverse();
       Eigen::Isometry3d T_object = T_rest;
       double gap = 0.0;
+      bool holding = false;  // the script's grasp and lift: the object moves with the hand
       const auto lerp = [](double a, double b, double u) {
         return a + (b - a) * std::clamp(u, 0.0, 1.0);
       };
@@ -262,12 +321,11 @@ inline double sweep(double s) {
         gap = lerp(0.08, 0.04, (s - 0.45) / 0.15);
       } else {
         truth.gesture = ball ? "grasp_ball" : "grasp_bottle";
-        truth.touching = true;
+        holding = true;
         if (s >= 0.75)
           T_object.translation().y() -= lerp(0.0, 0.15, (s - 0.75) / 0.25);
       }
-      T_hand =
-          truth.touching ? Eigen::Isometry3d(T_object * T_hand_object.inverse()) : T_grasp_hand;
+      T_hand = holding ? Eigen::Isometry3d(T_object * T_hand_object.inverse()) : T_grasp_hand;
       T_hand.translation().x() += gap;
       T_hand.translation().y() -= gap * 0.3;
       truth.object = n;
@@ -280,6 +338,13 @@ inline double sweep(double s) {
     if (grasping)
       pose[Dof::wrist_flexion] = -60 * deg;
     truth.joints = model.joints(pose).transformed(T_hand);
+    if (grasping) {
+      // Touching: the hand's surface within 1 cm of the object's (where their clusters merge).
+      const Scene hand = model.primitives(pose, false).transformed(T_hand);
+      const Scene object =
+          (ball ? make_ball(p.objects) : make_bottle(p.objects)).transformed(truth.T_camera_object);
+      truth.touching = detail::contact_gap(hand, object) < 0.01;
+    }
     SceneSpec spec;
     spec.wall_distance = wall;
     spec.table = grasping;

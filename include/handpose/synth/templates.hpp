@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <numbers>
 #include <vector>
 
 #include <Eigen/Core>
@@ -67,21 +69,33 @@ struct TemplateParams {
   return {s, T_hand_object};
 }
 
-/// The hand's orientation in the camera frame while it grasps `object`, as the grasping
-/// sequences and the interaction templates show it: the hand to the right of the object
-/// (+x), its palm facing it (-x). For the ball the fingers point up and the thumb towards the
-/// camera; for the upright bottle the thumb points up and the fingers wrap behind it.
-[[nodiscard]] inline Eigen::Matrix3d grasp_orientation(const std::string& object) {
-  Eigen::Matrix3d R;  // columns: the hand's x, y, z in the camera frame
-  if (object == "ball") {
-    R.col(0) = -Eigen::Vector3d::UnitZ();
-    R.col(1) = -Eigen::Vector3d::UnitY();
-  } else {
-    R.col(0) = -Eigen::Vector3d::UnitY();
-    R.col(1) = Eigen::Vector3d::UnitZ();
-  }
-  R.col(2) = R.col(0).cross(R.col(1));
+/// The hand's orientation in the camera frame while it reaches for and grasps an object, as
+/// the grasping sequences show it and the approach, grasp and interaction templates are seen:
+/// the hand to the right of the object with the fingers up and the palm facing it (-x),
+/// turned 45 degrees about the vertical so that the camera sees the back of the hand too.
+/// Columns: the hand's x, y, z in the camera frame.
+[[nodiscard]] inline Eigen::Matrix3d grasp_orientation() {
+  const double c = std::cos(std::numbers::pi / 4), s = std::sin(std::numbers::pi / 4);
+  Eigen::Matrix3d R;
+  R.col(1) = -Eigen::Vector3d::UnitY();    // fingers up
+  R.col(2) = Eigen::Vector3d(-c, 0.0, s);  // palm: left and away from the camera
+  R.col(0) = R.col(1).cross(R.col(2));     // thumb: horizontal
   return R;
+}
+
+/// Whether a named pose belongs to the grasping script (its template is seen from the grasp
+/// view): the approach and grasp poses.
+[[nodiscard]] inline bool grasp_pose(std::string_view name) {
+  return name.starts_with("approach_") || name.starts_with("grasp_");
+}
+
+/// The view a gesture's template is rendered from, and in which the `gestures` sequence shows
+/// it: the canonical view (palm facing the camera), or the grasp view for grasp_pose()s.
+[[nodiscard]] inline Eigen::Isometry3d template_view(std::string_view name, double distance) {
+  Eigen::Isometry3d T = canonical_view(distance);
+  if (grasp_pose(name))
+    T.linear() = grasp_orientation();
+  return T;
 }
 
 namespace detail {
@@ -117,25 +131,41 @@ inline std::vector<Eigen::Vector3f> render_model(const Scene& scene, const Eigen
   TemplateSet set;
   std::uint64_t k = 0;
   const auto seed = [&] { return splitmix64(p.seed + k++); };
-  const Eigen::Isometry3d T_hand = canonical_view(p.distance);
+  const auto add = [&](std::string name, TemplateKind kind, const Scene& scene,
+                       const Eigen::Isometry3d& T, std::string object = {},
+                       const Eigen::Isometry3d& T_model_object = Eigen::Isometry3d::Identity()) {
+    Template t;
+    t.name = std::move(name);
+    t.kind = kind;
+    t.cloud = detail::render_model(scene, T, p, seed());
+    t.T_camera_model = T;
+    t.object = std::move(object);
+    t.T_model_object = T_model_object;
+    set.add(std::move(t));
+  };
   for (const auto& name : gesture_names()) {
     const Scene s = model.primitives(HandPose::named(name), false);
-    set.add({name, TemplateKind::gesture, detail::render_model(s, T_hand, p, seed()), T_hand});
+    const Eigen::Isometry3d T = template_view(name, p.distance);
+    add(name, TemplateKind::gesture, s, T);
   }
   const Eigen::Isometry3d T_obj = upright_view(p.distance);
-  set.add({"ball", TemplateKind::object,
-           detail::render_model(make_ball(p.objects), T_obj, p, seed()), T_obj});
-  set.add({"bottle", TemplateKind::object,
-           detail::render_model(make_bottle(p.objects), T_obj, p, seed()), T_obj});
+  add("ball", TemplateKind::object, make_ball(p.objects), T_obj);
+  // The bottle as the grasping sequence shows it: lying on the table, its axis along the
+  // grasping hand's knuckle line.
+  Eigen::Isometry3d T_bottle = T_obj;
+  T_bottle.linear() =
+      grasp_orientation() *
+      grasp_placement(model.joints(HandPose::named("grasp_bottle")), false, p.objects, p.hand)
+          .linear();
+  add("bottle", TemplateKind::object, make_bottle(p.objects), T_bottle);
   for (const std::string object : {"ball", "bottle"}) {
     const auto [scene, T_hand_object] = interaction_scene(object, model, p.objects);
     // The object's centre `distance` in front of the camera, the hand as when grasping.
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = grasp_orientation(object);
+    T.linear() = grasp_orientation();
     T.translation() =
         Eigen::Vector3d(0.0, 0.0, p.distance) - T.linear() * T_hand_object.translation();
-    set.add({"hand_" + object, TemplateKind::interaction, detail::render_model(scene, T, p, seed()),
-             T});
+    add("hand_" + object, TemplateKind::interaction, scene, T, object, T_hand_object);
   }
   return set;
 }

@@ -1,0 +1,227 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+//
+// Accuracy against ground truth: runs HandPoseEstimator over the synthetic sequences and
+// reports, per sequence, gesture accuracy, hand rotation / translation error (median, 95th
+// percentile), object identification and translation error, RMSE, frame rate and per-stage
+// time, as a table and (with --json FILE) as JSON.
+//
+//   evaluate [--sequences static,rotate,ball,bottle,gestures] [--seed N] [--hand-distance M]
+//            [--noise-scale S] [--frames N] [--threads N] [--json FILE]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <handpose/matching.hpp>
+#include <handpose/synth.hpp>
+
+namespace {
+
+struct Options {
+  std::vector<std::string> sequences = handpose::synth::sequence_names();
+  std::uint64_t seed = 1;
+  double hand_distance = 1.8;
+  double noise_scale = 1.0;
+  int frames = 0;
+  int threads = 2;
+  std::string json;
+};
+
+[[noreturn]] void usage(const char* msg) {
+  std::fprintf(stderr,
+               "evaluate: %s\nusage: evaluate [--sequences a,b,...] [--seed N] [--hand-distance M]"
+               " [--noise-scale S] [--frames N] [--threads N] [--json FILE]\n",
+               msg);
+  std::exit(2);
+}
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc)
+        usage(("missing value after " + a).c_str());
+      return argv[++i];
+    };
+    if (a == "--sequences") {
+      o.sequences.clear();
+      std::stringstream ss(value());
+      for (std::string s; std::getline(ss, s, ',');)
+        o.sequences.push_back(s);
+    } else if (a == "--seed") {
+      o.seed = std::stoull(value());
+    } else if (a == "--hand-distance") {
+      o.hand_distance = std::stod(value());
+    } else if (a == "--noise-scale") {
+      o.noise_scale = std::stod(value());
+    } else if (a == "--frames") {
+      o.frames = std::stoi(value());
+    } else if (a == "--threads") {
+      o.threads = std::stoi(value());
+    } else if (a == "--json") {
+      o.json = value();
+    } else {
+      usage(("unknown option " + a).c_str());
+    }
+  }
+  return o;
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty())
+    return std::nan("");
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
+
+double angle_deg(const Eigen::Matrix3d& R) {
+  return std::acos(std::clamp((R.trace() - 1.0) / 2.0, -1.0, 1.0)) * 180.0 / std::numbers::pi;
+}
+
+struct Report {
+  std::string sequence;
+  int frames = 0, correct = 0, touching = 0, interaction_chosen = 0;
+  bool object_identified = false;
+  std::vector<double> rot_deg, trans_mm, object_mm, rmse_mm;
+  double planes = 0, clusters = 0, matching = 0, total = 0, first_ms = 0;
+  std::vector<double> tracking_ms;
+};
+
+Report run(const std::string& name, const Options& o, const handpose::TemplateSet& all) {
+  namespace hs = handpose::synth;
+  const auto seq = hs::make_sequence(name, {.seed = o.seed,
+                                            .hand_distance = o.hand_distance,
+                                            .noise_scale = o.noise_scale,
+                                            .frames = o.frames});
+  const bool grasping = name == "ball" || name == "bottle";
+  // The paper's sets: palm, gun and fist for `static` and `rotate`; every gesture for
+  // `gestures`; objects, approach poses and interactions for grasping.
+  handpose::TemplateSet set;
+  for (const auto& t : all.templates) {
+    if (grasping || t.kind == handpose::TemplateKind::gesture)
+      set.add(t);
+  }
+  handpose::EstimatorParams ep;
+  ep.matcher.num_threads = o.threads;
+  ep.matcher.seed = o.seed;
+  ep.matcher.mode = grasping ? handpose::MatchMode::grasping : handpose::MatchMode::gestures;
+  if (name == "static" || name == "rotate")
+    ep.matcher.gestures = {"palm", "gun", "fist"};
+  handpose::HandPoseEstimator est(std::move(set), ep);
+  Report r;
+  r.sequence = name;
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    const auto frame = seq.render(i);
+    const auto& res = est.process(frame.points);
+    const auto& truth = seq.frames[i].truth;
+    ++r.frames;
+    if (i == 0) {
+      r.first_ms = res.timings_ms.total;
+    } else {
+      r.tracking_ms.push_back(res.timings_ms.total);
+      r.planes += res.timings_ms.planes;
+      r.clusters += res.timings_ms.clusters;
+      r.matching += res.timings_ms.matching;
+      r.total += res.timings_ms.total;
+    }
+    const handpose::Track* hand = res.track("hand");
+    const std::string got = hand != nullptr ? hand->template_name : "";
+    const std::string expected = truth.touching ? "hand_" + truth.object : truth.gesture;
+    r.correct += got == expected ? 1 : 0;
+    if (truth.touching) {
+      ++r.touching;
+      r.interaction_chosen += got == expected ? 1 : 0;
+    }
+    if (hand != nullptr) {
+      r.rot_deg.push_back(
+          angle_deg(truth.T_camera_hand.linear().transpose() * hand->T_camera_model.linear()));
+      r.trans_mm.push_back(
+          (hand->T_camera_model.translation() - truth.T_camera_hand.translation()).norm() * 1e3);
+      r.rmse_mm.push_back(hand->rmse * 1e3);
+    }
+    const handpose::Track* object = res.track("object");
+    if (!truth.object.empty() && object != nullptr) {
+      if (i == 0)
+        r.object_identified = object->template_name == truth.object;
+      r.object_mm.push_back(
+          (object->T_camera_model.translation() - truth.T_camera_object.translation()).norm() *
+          1e3);
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse(argc, argv);
+  namespace hs = handpose::synth;
+  hs::TemplateParams tp;
+  tp.distance = o.hand_distance;
+  const auto templates = hs::make_templates(tp);
+  std::vector<Report> reports;
+  std::printf("%-9s %6s %8s %8s %8s %8s %8s %9s %9s %8s %7s %9s %9s\n", "sequence", "frames",
+              "accuracy", "rot_med", "rot_p95", "tr_med", "tr_p95", "object_id", "obj_tr_med",
+              "rmse_med", "fps", "track_med", "first_ms");
+  for (const auto& name : o.sequences) {
+    const Report r = run(name, o, templates);
+    const double n = std::max(1, r.frames - 1);
+    std::printf(
+        "%-9s %6d %7.1f%% %7.2f° %7.2f° %6.2fmm %6.2fmm %9s %8.2fmm %6.2fmm %7.1f %7.2fms "
+        "%7.1fms\n",
+        name.c_str(), r.frames, 100.0 * r.correct / r.frames, percentile(r.rot_deg, 0.5),
+        percentile(r.rot_deg, 0.95), percentile(r.trans_mm, 0.5), percentile(r.trans_mm, 0.95),
+        r.object_mm.empty() ? "-" : (r.object_identified ? "yes" : "no"),
+        percentile(r.object_mm, 0.5), percentile(r.rmse_mm, 0.5), 1000.0 * n / r.total,
+        percentile(r.tracking_ms, 0.5), r.first_ms);
+    std::printf(
+        "          stages per tracking frame: planes %.2f ms, clusters %.2f ms, matching %.2f ms",
+        r.planes / n, r.clusters / n, r.matching / n);
+    if (r.touching > 0)
+      std::printf("; interaction chosen in %d of %d touching frames", r.interaction_chosen,
+                  r.touching);
+    std::printf("\n");
+    reports.push_back(r);
+  }
+  if (!o.json.empty()) {
+    std::ofstream out(o.json);
+    if (!out) {
+      std::fprintf(stderr, "evaluate: cannot write %s\n", o.json.c_str());
+      return 1;
+    }
+    out << "{\"seed\": " << o.seed << ", \"hand_distance\": " << o.hand_distance
+        << ", \"noise_scale\": " << o.noise_scale << ", \"sequences\": [";
+    for (std::size_t k = 0; k < reports.size(); ++k) {
+      const Report& r = reports[k];
+      const double n = std::max(1, r.frames - 1);
+      out << (k ? ", " : "") << "{\"name\": \"" << r.sequence << "\", \"frames\": " << r.frames
+          << ", \"gesture_accuracy\": " << static_cast<double>(r.correct) / r.frames
+          << ", \"rotation_error_deg\": {\"median\": " << percentile(r.rot_deg, 0.5)
+          << ", \"p95\": " << percentile(r.rot_deg, 0.95) << "}"
+          << ", \"translation_error_mm\": {\"median\": " << percentile(r.trans_mm, 0.5)
+          << ", \"p95\": " << percentile(r.trans_mm, 0.95) << "}";
+      if (!r.object_mm.empty()) {
+        out << ", \"object_identified\": " << (r.object_identified ? "true" : "false")
+            << ", \"object_translation_error_mm\": {\"median\": " << percentile(r.object_mm, 0.5)
+            << ", \"p95\": " << percentile(r.object_mm, 0.95) << "}"
+            << ", \"interaction_share\": "
+            << (r.touching ? static_cast<double>(r.interaction_chosen) / r.touching : 0.0);
+      }
+      out << ", \"rmse_mm_median\": " << percentile(r.rmse_mm, 0.5)
+          << ", \"fps\": " << 1000.0 * n / r.total << ", \"first_frame_ms\": " << r.first_ms
+          << ", \"tracking_frame_ms_median\": " << percentile(r.tracking_ms, 0.5)
+          << ", \"stage_ms\": {\"planes\": " << r.planes / n << ", \"clusters\": " << r.clusters / n
+          << ", \"matching\": " << r.matching / n << "}}";
+    }
+    out << "]}\n";
+  }
+  return 0;
+}

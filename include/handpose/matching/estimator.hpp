@@ -1,0 +1,87 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include <handpose/cloud/concept.hpp>
+#include <handpose/core/template_set.hpp>
+#include <handpose/matching/matcher.hpp>
+#include <handpose/segmentation/dbscan.hpp>
+#include <handpose/segmentation/remove_planes.hpp>
+
+namespace handpose {
+
+/// Parameters of HandPoseEstimator: the three stages of a frame.
+struct EstimatorParams {
+  /// Background subtraction: the wall and the table. A share of 2% keeps a table seen at a
+  /// grazing angle; 15 mm holds the wall's Kinect noise and depth steps at 2 m.
+  RemovePlanesParams planes{.ransac = {.distance_threshold = 0.015},
+                            .max_planes = 2,
+                            .min_inliers = 2000,
+                            .min_share = 0.02};
+  /// What is left is clustered; 15 mm links a hand's points at 1.8 m (pixels 3 mm apart).
+  DbscanParams clusters{.eps = 0.015, .min_points = 8};
+  MatcherParams matcher{};
+
+  void validate() const {
+    planes.validate();
+    clusters.validate();
+    matcher.validate();
+  }
+};
+
+/// The whole pipeline for one camera: background removal (remove_planes), clustering
+/// (cluster_dbscan on what remains) and the PoseMatcher, frame after frame. The same object
+/// serves every frame; its buffers grow to the largest frame and are reused.
+/// @code
+///   handpose::HandPoseEstimator est(handpose::synth::make_templates());
+///   for (const auto& frame : frames) {
+///     const auto& r = est.process(frame.points);   // organised or not
+///     if (const auto* hand = r.track("hand")) use(hand->template_name, hand->T_camera_model);
+///   }
+/// @endcode
+class HandPoseEstimator {
+ public:
+  /// @throws std::invalid_argument as PoseMatcher, or for invalid parameters
+  explicit HandPoseEstimator(TemplateSet templates, EstimatorParams params = {})
+      : p_((params.validate(), params)), matcher_(std::move(templates), p_.matcher) {}
+
+  [[nodiscard]] const EstimatorParams& params() const noexcept { return p_; }
+  [[nodiscard]] const PoseMatcher& matcher() const noexcept { return matcher_; }
+  /// Forgets the tracks; the next frame searches afresh.
+  void reset() { matcher_.reset(); }
+
+  /// One frame. Non-finite points (depth holes) are skipped. The result stays valid until
+  /// the next call.
+  template <point_cloud Cloud>
+  const FrameResult& process(const Cloud& cloud) {
+    using clock = std::chrono::steady_clock;
+    const auto ms = [](clock::time_point a, clock::time_point b) {
+      return std::chrono::duration<double, std::milli>(b - a).count();
+    };
+    const auto t0 = clock::now();
+    const PlaneRemoval bg = remove_planes(cloud, p_.planes);
+    const auto t1 = clock::now();
+    const Clustering c = bg.remaining.empty()
+                             ? Clustering{}
+                             : cluster_dbscan(cloud, bg.remaining, p_.clusters, workspace_);
+    const auto t2 = clock::now();
+    matcher_.update(cloud, bg.remaining, c, result_);
+    const auto t3 = clock::now();
+    result_.timings_ms = {ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t0, t3)};
+    return result_;
+  }
+
+ private:
+  EstimatorParams p_;
+  PoseMatcher matcher_;
+  ClusterWorkspace workspace_;
+  FrameResult result_;
+};
+
+}  // namespace handpose

@@ -1,0 +1,862 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <numbers>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <handpose/cloud/concept.hpp>
+#include <handpose/cloud/eigen.hpp>
+#include <handpose/cloud/voxel.hpp>
+#include <handpose/core/random.hpp>
+#include <handpose/core/template_set.hpp>
+#include <handpose/registration/icp.hpp>
+#include <handpose/registration/stochastic_icp.hpp>
+#include <handpose/search/kdtree.hpp>
+#include <handpose/segmentation/common.hpp>
+
+namespace handpose {
+
+/// What the matcher is doing (FrameResult::state).
+enum class TrackState : std::uint8_t {
+  empty,        ///< no usable cluster in the frame: nothing tracked
+  searching,    ///< a full stochastic search ran this frame (first frame, or after a loss)
+  tracking,     ///< standard ICP from the previous (predicted) pose
+  interaction,  ///< the hand holds the object: one interaction template tracks both
+  lost,         ///< the track was lost this frame and could not be re-initialised yet
+};
+
+[[nodiscard]] inline const char* state_name(TrackState s) noexcept {
+  switch (s) {
+    case TrackState::searching:
+      return "searching";
+    case TrackState::tracking:
+      return "tracking";
+    case TrackState::interaction:
+      return "interaction";
+    case TrackState::lost:
+      return "lost";
+    case TrackState::empty:
+      break;
+  }
+  return "empty";
+}
+
+/// Which of the paper's algorithms runs.
+enum class MatchMode : std::uint8_t {
+  automatic,  ///< grasping when the template set holds object templates, else gestures
+  gestures,   ///< Algorithm 2: static gestures
+  grasping,   ///< Algorithm 3: hand and object, apart then in contact
+};
+
+/// How a candidate template is judged.
+enum class MatchScore : std::uint8_t {
+  /// RMS of template -> data and data -> template distances, the data side over the cluster
+  /// points within the template's reach: a compact wrong template that hides inside the data
+  /// (a fist inside an open hand) leaves data uncovered. The default.
+  symmetric,
+  /// The paper's: the RMSE of the template's points to the data (template -> data only).
+  rmse,
+};
+
+/// Parameters of PoseMatcher.
+struct MatcherParams {
+  MatchMode mode = MatchMode::automatic;
+  MatchScore score = MatchScore::symmetric;
+  /// Gesture templates tried (Algorithm 2); empty = every gesture template of the set.
+  std::vector<std::string> gestures;
+  /// Hand templates while the hand approaches the object (Algorithm 3).
+  std::vector<std::string> approach = {"approach_1", "approach_2", "approach_3"};
+  /// Templates are voxel-downsampled to at most this many points (0 = as they are).
+  std::size_t model_points = 400;
+  StochasticIcpParams search{};  ///< the initialising search (paper: 50 x 10 + 30)
+  IcpParams track{.max_iterations = 30, .tolerance = 1e-4, .max_correspondence_distance = 0.05};
+  std::uint64_t seed = 0;
+  int num_threads = 1;  ///< stochastic restarts in parallel; 0 = all cores
+
+  // Clusters that can be a hand or an object.
+  std::size_t min_cluster_points = 100;
+  double max_cluster_extent = 0.7;  ///< [m] a hand with its forearm fits; a wall does not
+
+  // The tracking module (beyond the paper); each part switchable.
+  bool predict = true;  ///< constant velocity on SE(3) before ICP
+  bool detect_loss = true;
+  double loss_score = 0.015;  ///< [m] a track whose score passes this is lost
+  double min_fitness = 0.5;   ///< ... or whose share of matched template points falls below
+  double max_speed = 4.0;     ///< [m/s] ... or that jumps faster than a hand moves
+  double frame_interval = 1.0 / 30.0;  ///< [s]
+  /// On a loss, first a stochastic search confined within this rotation of the last good pose
+  /// (then, if that fails too, the full search).
+  bool local_reinit = true;
+  double reinit_rotation = 30.0 * std::numbers::pi / 180.0;
+  /// Hysteresis on the gesture label: another template takes over only when its score beats
+  /// the current one's by switch_margin (relative) on switch_frames frames in a row.
+  bool smooth = true;
+  double switch_margin = 0.08;
+  int switch_frames = 2;
+
+  void validate() const {
+    search.validate();
+    track.validate();
+    if (num_threads < 0)
+      throw std::invalid_argument("MatcherParams: num_threads must be >= 0");
+    if (!(loss_score > 0.0))
+      throw std::invalid_argument("MatcherParams: loss_score must be > 0");
+    if (!(min_fitness >= 0.0 && min_fitness <= 1.0))
+      throw std::invalid_argument("MatcherParams: min_fitness must be in [0, 1]");
+    if (!(max_speed > 0.0) || !(frame_interval > 0.0))
+      throw std::invalid_argument("MatcherParams: max_speed and frame_interval must be > 0");
+    if (!(switch_margin >= 0.0) || switch_frames < 1)
+      throw std::invalid_argument("MatcherParams: switch_margin must be >= 0, switch_frames >= 1");
+    if (!(max_cluster_extent > 0.0))
+      throw std::invalid_argument("MatcherParams: max_cluster_extent must be > 0");
+  }
+};
+
+/// One candidate template's fit in a frame.
+struct Candidate {
+  std::string template_name;
+  double rmse = std::numeric_limits<double>::infinity();   ///< [m] template -> data (paper)
+  double score = std::numeric_limits<double>::infinity();  ///< [m] what decides (MatchScore)
+  double probability = 0.0;  ///< p_i = (1/score_i) / sum_j (1/score_j) (the paper's form)
+  double fitness = 0.0;
+  Eigen::Isometry3d T_camera_model = Eigen::Isometry3d::Identity();
+};
+
+/// A tracked thing: the hand, or the object.
+struct Track {
+  std::string role;           ///< "hand" or "object"
+  std::string template_name;  ///< the chosen template
+  Eigen::Isometry3d T_camera_model = Eigen::Isometry3d::Identity();
+  double rmse = std::numeric_limits<double>::infinity();
+  double score = std::numeric_limits<double>::infinity();
+  double fitness = 0.0;
+  std::vector<Candidate> candidates;  ///< every template tried this frame
+  int cluster = -1;                   ///< the cluster (Clustering id) it was matched to
+};
+
+/// Per-stage wall times of a frame [ms].
+struct StageTimings {
+  double planes = 0.0, clusters = 0.0, matching = 0.0, total = 0.0;
+};
+
+/// The result of a frame.
+struct FrameResult {
+  int frame = 0;
+  TrackState state = TrackState::empty;
+  std::vector<Track> tracks;  ///< empty when nothing is tracked
+  std::size_t cluster_count = 0;
+  StageTimings timings_ms;
+  /// The track of a role, or nullptr.
+  [[nodiscard]] const Track* track(std::string_view role) const {
+    for (const auto& t : tracks) {
+      if (t.role == role)
+        return &t;
+    }
+    return nullptr;
+  }
+};
+
+namespace detail {
+
+/// A cluster's points, copied out of the frame, with its tree.
+struct ClusterCloud {
+  int id = -1;
+  std::vector<Eigen::Vector3f> points;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  double extent = 0.0;
+  std::unique_ptr<KdTree<std::vector<Eigen::Vector3f>>> tree;
+};
+
+/// A template prepared for matching: downsampled, its reach from its centroid.
+struct PreparedTemplate {
+  const Template* source = nullptr;
+  std::vector<Eigen::Vector3f> cloud;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  double reach = 0.0;
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();  // model-frame box
+};
+
+/// Relative motion between two poses: the SE(3) step from a to b, as an isometry.
+inline Eigen::Isometry3d step_between(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return b * a.inverse();
+}
+
+}  // namespace detail
+
+/// The paper's matching strategy (section 3.4) as a state machine, with a tracking module.
+///
+/// Gestures (Algorithm 2): on the first frame every gesture template is registered onto the
+/// hand cluster by stochastic ICP; afterwards every template starts from the best template's
+/// previous pose (all share the hand frame), predicted by constant velocity, and runs standard
+/// ICP; the best score wins, with hysteresis. Grasping (Algorithm 3): with two clusters the
+/// object templates are registered onto both by stochastic ICP and the best fit names the
+/// object; the approach templates go onto the other cluster; both are tracked by ICP while
+/// apart; when their clusters merge the interaction templates are registered (around the
+/// hand's last pose) and then tracked. A track whose score, fitness or motion is implausible
+/// is lost and re-initialised, first around its last good pose, then by a full search.
+class PoseMatcher {
+ public:
+  /// @throws std::invalid_argument for invalid parameters, an empty set, a named template
+  ///         that is missing, or no gesture template
+  explicit PoseMatcher(TemplateSet templates, MatcherParams params = {})
+      : set_(std::move(templates)), p_(std::move(params)) {
+    p_.validate();
+    if (set_.size() == 0)
+      throw std::invalid_argument("PoseMatcher: the template set is empty");
+    grasping_ = p_.mode == MatchMode::grasping ||
+                (p_.mode == MatchMode::automatic && !set_.of_kind(TemplateKind::object).empty());
+    prepared_.reserve(set_.templates.size());
+    for (const auto& t : set_.templates) {
+      detail::PreparedTemplate pt;
+      pt.source = &t;
+      pt.cloud = p_.model_points > 0 ? voxel_downsample_to(t.cloud, p_.model_points) : t.cloud;
+      for (const auto& q : pt.cloud)
+        pt.centroid += q.cast<double>();
+      pt.centroid /= static_cast<double>(pt.cloud.size());
+      pt.lo = pt.hi = pt.centroid;
+      for (const auto& q : pt.cloud) {
+        pt.reach = std::max(pt.reach, (q.cast<double>() - pt.centroid).norm());
+        pt.lo = pt.lo.cwiseMin(q.cast<double>());
+        pt.hi = pt.hi.cwiseMax(q.cast<double>());
+      }
+      prepared_.push_back(std::move(pt));
+    }
+    const auto pick = [&](const std::vector<std::string>& names, TemplateKind kind) {
+      std::vector<std::size_t> out;
+      if (names.empty()) {
+        for (std::size_t i = 0; i < set_.templates.size(); ++i) {
+          if (set_.templates[i].kind == kind)
+            out.push_back(i);
+        }
+      }
+      for (const auto& n : names) {
+        const Template& t = set_.at(n);  // throws for a missing name
+        out.push_back(static_cast<std::size_t>(&t - set_.templates.data()));
+      }
+      return out;
+    };
+    gestures_ = pick(p_.gestures, TemplateKind::gesture);
+    if (gestures_.empty())
+      throw std::invalid_argument("PoseMatcher: no gesture template to match");
+    if (grasping_) {
+      objects_ = pick({}, TemplateKind::object);
+      interactions_ = pick({}, TemplateKind::interaction);
+      std::vector<std::string> present;
+      for (const auto& n : p_.approach) {
+        if (set_.find(n) != nullptr)
+          present.push_back(n);
+      }
+      approach_ = present.empty() ? gestures_ : pick(present, TemplateKind::gesture);
+    }
+  }
+
+  [[nodiscard]] const TemplateSet& templates() const noexcept { return set_; }
+  [[nodiscard]] const MatcherParams& params() const noexcept { return p_; }
+  [[nodiscard]] bool grasping() const noexcept { return grasping_; }
+
+  /// Forgets every track: the next frame searches afresh.
+  void reset() {
+    hand_ = {};
+    object_ = {};
+    frame_ = 0;
+    interacting_ = false;
+  }
+
+  /// One frame: the clusters of cloud[indices] (Clustering labels, one per entry of
+  /// `indices`; indices empty = the whole cloud). Fills `out` (its timings are the caller's).
+  template <point_cloud Cloud>
+  void update(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c,
+              FrameResult& out) {
+    out.frame = frame_;
+    out.tracks.clear();
+    out.state = TrackState::empty;
+    gather(cloud, indices, c);
+    out.cluster_count = clusters_.size();
+    if (grasping_)
+      update_grasping(out);
+    else
+      update_gestures(out);
+    ++frame_;
+  }
+
+ private:
+  struct TrackMemory {
+    bool active = false;
+    std::size_t tpl = 0;  // the reported template
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    Eigen::Isometry3d velocity = Eigen::Isometry3d::Identity();  // per frame, camera frame
+    bool has_velocity = false;
+    std::size_t challenger = 0;  // hysteresis: who is beating the current template, how long
+    int challenger_frames = 0;
+    int missing = 0;  // frames without a cluster
+  };
+
+  // --- Frame data ------------------------------------------------------------------------
+
+  template <point_cloud Cloud>
+  void gather(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c) {
+    clusters_.clear();
+    if (c.cluster_count <= 0)
+      return;
+    std::vector<detail::ClusterCloud> all(static_cast<std::size_t>(c.cluster_count));
+    for (std::size_t k = 0; k < c.labels.size(); ++k) {
+      const std::int32_t l = c.labels[k];
+      if (l < 0)
+        continue;
+      const std::size_t i = indices.empty() ? k : indices[k];
+      all[static_cast<std::size_t>(l)].points.push_back(point3d(cloud, i).template cast<float>());
+    }
+    for (std::size_t l = 0; l < all.size(); ++l) {
+      auto& cc = all[l];
+      cc.id = static_cast<int>(l);
+      if (cc.points.size() < p_.min_cluster_points)
+        continue;
+      Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+      Eigen::Vector3d hi = -lo;
+      for (const auto& q : cc.points) {
+        cc.centroid += q.cast<double>();
+        lo = lo.cwiseMin(q.cast<double>());
+        hi = hi.cwiseMax(q.cast<double>());
+      }
+      cc.centroid /= static_cast<double>(cc.points.size());
+      cc.extent = (hi - lo).maxCoeff();
+      if (cc.extent > p_.max_cluster_extent)
+        continue;
+      clusters_.push_back(std::move(cc));
+    }
+    // Trees over the kept clusters (their point vectors no longer move).
+    for (auto& cc : clusters_)
+      cc.tree = std::make_unique<KdTree<std::vector<Eigen::Vector3f>>>(cc.points);
+  }
+
+  // The cluster nearest to a point (or -1 when none is within max_distance).
+  [[nodiscard]] int nearest_cluster(const Eigen::Vector3d& at, double max_distance,
+                                    int exclude = -1) const {
+    int best = -1;
+    double bd = max_distance;
+    for (std::size_t k = 0; k < clusters_.size(); ++k) {
+      if (static_cast<int>(k) == exclude)
+        continue;
+      const double d = (clusters_[k].centroid - at).norm();
+      if (d < bd) {
+        bd = d;
+        best = static_cast<int>(k);
+      }
+    }
+    return best;
+  }
+
+  // The cluster that holds template tpl placed at T: the one most of its points (a sample
+  // of 64) lie within 2 cm of; -1 when none holds a quarter of them.
+  [[nodiscard]] int cluster_at(std::size_t tpl, const Eigen::Isometry3d& T,
+                               int exclude = -1) const {
+    const auto& cloud = prepared_[tpl].cloud;
+    const std::size_t stride = std::max<std::size_t>(1, cloud.size() / 64);
+    int best = -1;
+    std::size_t best_count = 0, samples = 0;
+    for (std::size_t k = 0; k < clusters_.size(); ++k) {
+      if (static_cast<int>(k) == exclude)
+        continue;
+      std::size_t count = 0;
+      samples = 0;
+      for (std::size_t i = 0; i < cloud.size(); i += stride, ++samples) {
+        if (clusters_[k].tree->nearest((T * cloud[i].cast<double>()).eval(), 0.02))
+          ++count;
+      }
+      if (count > best_count) {
+        best_count = count;
+        best = static_cast<int>(k);
+      }
+    }
+    return best_count * 4 >= samples && samples > 0 ? best : -1;
+  }
+
+  // The cluster a new hand search starts on: the largest (ties: the nearest the camera).
+  [[nodiscard]] int largest_cluster(int exclude = -1) const {
+    int best = -1;
+    for (std::size_t k = 0; k < clusters_.size(); ++k) {
+      if (static_cast<int>(k) == exclude)
+        continue;
+      if (best < 0 ||
+          clusters_[k].points.size() > clusters_[static_cast<std::size_t>(best)].points.size())
+        best = static_cast<int>(k);
+    }
+    return best;
+  }
+
+  // --- Fitting ---------------------------------------------------------------------------
+
+  [[nodiscard]] std::uint64_t seed_for(std::size_t tpl, std::uint64_t salt) const {
+    return splitmix64(
+        p_.seed ^ splitmix64(static_cast<std::uint64_t>(frame_) * 1000003u + tpl * 7919u + salt));
+  }
+
+  // Scores a registration of template tpl onto cluster k.
+  [[nodiscard]] Candidate judge(std::size_t tpl, int k, const IcpResult& r) const {
+    Candidate c;
+    const auto& pt = prepared_[tpl];
+    c.template_name = pt.source->name;
+    c.T_camera_model = r.T_target_source;
+    c.fitness = r.fitness;
+    if (!r.ok())
+      return c;
+    c.rmse = r.rmse;
+    if (p_.score == MatchScore::rmse) {
+      c.score = r.rmse;
+      return c;
+    }
+    // Data -> template over the cluster points inside the template's model-frame box (1 cm
+    // wider): a forearm beyond the wrist, or a neighbour, is not the template's to cover.
+    const auto& cc = clusters_[static_cast<std::size_t>(k)];
+    moved_.clear();
+    const Eigen::Isometry3f T = r.T_target_source.cast<float>();
+    for (const auto& q : pt.cloud)
+      moved_.push_back(T * q);
+    const KdTree<std::vector<Eigen::Vector3f>> back(moved_);
+    const Eigen::Isometry3d to_model = r.T_target_source.inverse();
+    const Eigen::Vector3d lo = pt.lo.array() - 0.01, hi = pt.hi.array() + 0.01;
+    const std::size_t stride = std::max<std::size_t>(1, cc.points.size() / 800);
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < cc.points.size(); i += stride) {
+      const Eigen::Vector3d q = cc.points[i].cast<double>();
+      const Eigen::Vector3d m = to_model * q;
+      if ((m.array() < lo.array()).any() || (m.array() > hi.array()).any())
+        continue;
+      const auto nb = back.nearest(q);
+      if (nb) {
+        sum += nb->squared_distance;
+        ++n;
+      }
+    }
+    const double rev2 = n > 0 ? sum / static_cast<double>(n) : 0.0;
+    c.score = std::sqrt((r.rmse * r.rmse + rev2) / 2.0);
+    return c;
+  }
+
+  [[nodiscard]] Candidate search(std::size_t tpl, int k, const Eigen::Isometry3d* prior) const {
+    StochasticIcpParams sp = p_.search;
+    sp.seed = seed_for(tpl, prior ? 1 : 0);
+    sp.num_threads = p_.num_threads;
+    const auto& pt = prepared_[tpl];
+    const auto& tree = *clusters_[static_cast<std::size_t>(k)].tree;
+    if (prior != nullptr) {
+      sp.max_rotation = p_.reinit_rotation;
+      sp.translation_sigma = std::min(sp.translation_sigma, 0.03);
+      return judge(tpl, k, stochastic_icp(pt.cloud, tree, sp, *prior));
+    }
+    return judge(tpl, k, stochastic_icp(pt.cloud, tree, sp));
+  }
+
+  [[nodiscard]] Candidate refine(std::size_t tpl, int k, const Eigen::Isometry3d& from) const {
+    IcpParams ip = p_.track;
+    ip.num_threads = 1;
+    return judge(tpl, k,
+                 icp(prepared_[tpl].cloud, *clusters_[static_cast<std::size_t>(k)].tree, ip, from));
+  }
+
+  static void set_probabilities(std::vector<Candidate>& cs) {
+    std::vector<double> s;
+    for (const auto& c : cs)
+      s.push_back(std::isfinite(c.score) ? c.score : 1e9);
+    const auto p = model_probabilities(s);
+    for (std::size_t i = 0; i < cs.size(); ++i)
+      cs[i].probability = p[i];
+  }
+
+  [[nodiscard]] static std::size_t best_of(const std::vector<Candidate>& cs) {
+    std::size_t b = 0;
+    for (std::size_t i = 1; i < cs.size(); ++i) {
+      if (cs[i].score < cs[b].score)
+        b = i;
+    }
+    return b;
+  }
+
+  // Whether a fit is a believable track (the loss detector).
+  [[nodiscard]] bool plausible(const Candidate& c, const TrackMemory* m,
+                               const Eigen::Isometry3d* predicted) const {
+    if (!std::isfinite(c.score))
+      return false;
+    if (!p_.detect_loss)
+      return true;
+    if (c.score > p_.loss_score || c.fitness < p_.min_fitness)
+      return false;
+    if (m != nullptr && m->active && predicted != nullptr) {
+      const double jump = (c.T_camera_model.translation() - predicted->translation()).norm();
+      if (jump > p_.max_speed * p_.frame_interval * std::max(1, m->missing + 1))
+        return false;
+    }
+    return true;
+  }
+
+  // Runs `tpls` on cluster k: ICP from `from` (tracking) or stochastic search (from null;
+  // around `prior` when given). Returns the candidates (probabilities set).
+  [[nodiscard]] std::vector<Candidate> run(const std::vector<std::size_t>& tpls, int k,
+                                           const Eigen::Isometry3d* from,
+                                           const Eigen::Isometry3d* prior) const {
+    std::vector<Candidate> cs;
+    cs.reserve(tpls.size());
+    for (const std::size_t t : tpls)
+      cs.push_back(from != nullptr ? refine(t, k, *from) : search(t, k, prior));
+    set_probabilities(cs);
+    return cs;
+  }
+
+  // The pose a track is predicted at this frame.
+  [[nodiscard]] Eigen::Isometry3d predicted(const TrackMemory& m) const {
+    if (!p_.predict || !m.has_velocity)
+      return m.T;
+    Eigen::Isometry3d v = m.velocity;
+    for (int i = 0; i < m.missing; ++i)
+      v = m.velocity * v;
+    return v * m.T;
+  }
+
+  // Commits a new pose to a track's memory.
+  static void remember(TrackMemory& m, std::size_t tpl, const Eigen::Isometry3d& T,
+                       bool continuing) {
+    if (continuing && m.active) {
+      Eigen::Isometry3d step = detail::step_between(m.T, T);
+      if (m.missing > 0) {  // spread over the missed frames: keep the first-order estimate
+        step = m.velocity;
+      }
+      m.velocity = step;
+      m.has_velocity = true;
+    } else {
+      m.velocity = Eigen::Isometry3d::Identity();
+      m.has_velocity = false;
+    }
+    m.active = true;
+    m.tpl = tpl;
+    m.T = T;
+    m.missing = 0;
+  }
+
+  // Hysteresis on the label: returns the template to report.
+  [[nodiscard]] std::size_t smoothed(TrackMemory& m, const std::vector<Candidate>& cs,
+                                     const std::vector<std::size_t>& tpls, std::size_t best) const {
+    if (!p_.smooth || !m.active)
+      return best;
+    const auto cur = std::find(tpls.begin(), tpls.end(), m.tpl);
+    if (cur == tpls.end())
+      return best;
+    const auto ci = static_cast<std::size_t>(cur - tpls.begin());
+    if (ci == best || !std::isfinite(cs[ci].score)) {
+      m.challenger_frames = 0;
+      return ci == best ? best : best;
+    }
+    if (cs[best].score < cs[ci].score * (1.0 - p_.switch_margin)) {
+      if (m.challenger == best) {
+        ++m.challenger_frames;
+      } else {
+        m.challenger = best;
+        m.challenger_frames = 1;
+      }
+      if (m.challenger_frames >= p_.switch_frames) {
+        m.challenger_frames = 0;
+        return best;
+      }
+    } else {
+      m.challenger_frames = 0;
+    }
+    return ci;
+  }
+
+  static Track make_track(const char* role, const std::vector<Candidate>& cs, std::size_t pick,
+                          int cluster_id) {
+    Track t;
+    t.role = role;
+    t.template_name = cs[pick].template_name;
+    t.T_camera_model = cs[pick].T_camera_model;
+    t.rmse = cs[pick].rmse;
+    t.score = cs[pick].score;
+    t.fitness = cs[pick].fitness;
+    t.candidates = cs;
+    t.cluster = cluster_id;
+    return t;
+  }
+
+  // --- Algorithm 2 -----------------------------------------------------------------------
+
+  // Tracks (or finds) one thing with the templates `tpls`; returns the state reached and
+  // appends its track. `avoid`: a cluster index not to use.
+  TrackState follow(TrackMemory& m, const std::vector<std::size_t>& tpls, const char* role,
+                    FrameResult& out, int avoid = -1) {
+    if (m.active) {
+      const Eigen::Isometry3d pred = predicted(m);
+      int k = cluster_at(m.tpl, pred, avoid);
+      if (k < 0) {
+        const double reach = 0.15 + p_.max_speed * p_.frame_interval * (m.missing + 1);
+        k = nearest_cluster(pred * prepared_[m.tpl].centroid, reach, avoid);
+      }
+      if (k >= 0) {
+        auto cs = run(tpls, k, &pred, nullptr);
+        const std::size_t best = best_of(cs);
+        if (plausible(cs[best], &m, &pred)) {
+          // The pose is the best fit's (all templates share the model frame); the label is
+          // smoothed over frames.
+          const std::size_t pick = smoothed(m, cs, tpls, best);
+          remember(m, tpls[pick], cs[best].T_camera_model, true);
+          Track t = make_track(role, cs, pick, clusters_[static_cast<std::size_t>(k)].id);
+          t.T_camera_model = cs[best].T_camera_model;
+          out.tracks.push_back(std::move(t));
+          return TrackState::tracking;
+        }
+        // Lost: re-initialise around the last good pose, on the same cluster.
+        if (p_.local_reinit) {
+          const Eigen::Isometry3d last = m.T;
+          auto ls = run(tpls, k, nullptr, &last);
+          const std::size_t lb = best_of(ls);
+          if (plausible(ls[lb], nullptr, nullptr)) {
+            remember(m, tpls[lb], ls[lb].T_camera_model, false);
+            out.tracks.push_back(
+                make_track(role, ls, lb, clusters_[static_cast<std::size_t>(k)].id));
+            return TrackState::searching;
+          }
+        }
+      } else {
+        ++m.missing;
+        if (m.missing <= 3)
+          return TrackState::lost;  // coast a few frames on the prediction
+      }
+      m = {};  // fall back to the full search
+    }
+    const int k = largest_cluster(avoid);
+    if (k < 0)
+      return TrackState::empty;
+    auto cs = run(tpls, k, nullptr, nullptr);
+    const std::size_t best = best_of(cs);
+    if (!plausible(cs[best], nullptr, nullptr) && p_.detect_loss) {
+      out.tracks.push_back(make_track(role, cs, best, clusters_[static_cast<std::size_t>(k)].id));
+      return TrackState::lost;
+    }
+    remember(m, tpls[best], cs[best].T_camera_model, false);
+    out.tracks.push_back(make_track(role, cs, best, clusters_[static_cast<std::size_t>(k)].id));
+    return TrackState::searching;
+  }
+
+  void update_gestures(FrameResult& out) {
+    if (clusters_.empty() && !hand_.active) {
+      out.state = TrackState::empty;
+      return;
+    }
+    out.state = follow(hand_, gestures_, "hand", out);
+  }
+
+  // --- Algorithm 3 -----------------------------------------------------------------------
+
+  void update_grasping(FrameResult& out) {
+    if (interacting_) {
+      out.state = follow(hand_, held_, "hand", out);
+      if (out.state == TrackState::tracking || out.state == TrackState::searching) {
+        out.state = TrackState::interaction;
+        push_held_object(out);
+        return;
+      }
+      interacting_ = false;  // lost the interaction: start over
+      hand_ = {};
+      object_ = {};
+      out.tracks.clear();
+    }
+    if (clusters_.empty()) {
+      out.state = hand_.active || object_.active ? TrackState::lost : TrackState::empty;
+      if (hand_.active)
+        ++hand_.missing;
+      if (object_.active)
+        ++object_.missing;
+      return;
+    }
+    // Merged? Both tracks predicted onto one cluster and no second cluster near either.
+    if (hand_.active && object_.active) {
+      const Eigen::Isometry3d ph = predicted(hand_), po = predicted(object_);
+      const int kh = cluster_at(hand_.tpl, ph);
+      const int ko = cluster_at(object_.tpl, po);
+      if (kh >= 0 && kh == ko && try_interaction(kh, &ph, out))
+        return;
+    }
+    if (!object_.active) {
+      // Algorithm 3's start: which cluster is the object?
+      if (clusters_.size() == 1) {
+        if (try_interaction(0, nullptr, out))
+          return;
+      }
+      identify_object(out);
+      if (!object_.active)
+        return;
+      // The hand: approach templates on the other clusters (the forearm may be one of
+      // them); the best fit is the hand.
+      std::vector<Candidate> best_cs;
+      std::size_t best_i = 0;
+      int best_k = -1;
+      for (std::size_t k = 0; k < clusters_.size() && k < 4; ++k) {
+        if (static_cast<int>(k) == object_cluster_)
+          continue;
+        auto cs = run(approach_, static_cast<int>(k), nullptr, nullptr);
+        const std::size_t b = best_of(cs);
+        if (best_k < 0 || cs[b].score < best_cs[best_i].score) {
+          best_cs = std::move(cs);
+          best_i = b;
+          best_k = static_cast<int>(k);
+        }
+      }
+      if (best_k >= 0) {
+        remember(hand_, approach_[best_i], best_cs[best_i].T_camera_model, false);
+        out.tracks.push_back(
+            make_track("hand", best_cs, best_i, clusters_[static_cast<std::size_t>(best_k)].id));
+      }
+      out.state = TrackState::searching;
+      return;
+    }
+    // Apart: track both.
+    const TrackState so = follow(object_, {object_.tpl}, "object", out);
+    const int ko = out.tracks.empty() ? -1 : index_of(out.tracks.back().cluster);
+    const TrackState sh = follow(hand_, approach_, "hand", out, ko);
+    if (so == TrackState::tracking && sh == TrackState::tracking)
+      out.state = TrackState::tracking;
+    else if (so == TrackState::empty && sh == TrackState::empty)
+      out.state = TrackState::empty;
+    else if (so == TrackState::lost || sh == TrackState::lost)
+      out.state = TrackState::lost;
+    else
+      out.state = TrackState::searching;
+  }
+
+  [[nodiscard]] int index_of(int cluster_id) const {
+    for (std::size_t k = 0; k < clusters_.size(); ++k) {
+      if (clusters_[k].id == cluster_id)
+        return static_cast<int>(k);
+    }
+    return -1;
+  }
+
+  void identify_object(FrameResult& out) {
+    // The object templates against the clusters; the best fit names the object.
+    // Every candidate cluster (a frame holds few): the hand, the forearm and the object may
+    // each be one.
+    std::vector<int> ks;
+    for (std::size_t k = 0; k < clusters_.size() && k < 4; ++k)
+      ks.push_back(static_cast<int>(k));
+    double best_score = std::numeric_limits<double>::infinity();
+    std::vector<Candidate> best_cs;
+    int best_k = -1;
+    std::size_t best_i = 0;
+    for (const int k : ks) {
+      auto cs = run(objects_, k, nullptr, nullptr);
+      const std::size_t i = best_of(cs);
+      if (cs[i].score < best_score) {
+        best_score = cs[i].score;
+        best_cs = cs;
+        best_k = k;
+        best_i = i;
+      }
+    }
+    if (best_k < 0)
+      return;
+    remember(object_, objects_[best_i], best_cs[best_i].T_camera_model, false);
+    object_cluster_ = best_k;
+    out.tracks.push_back(
+        make_track("object", best_cs, best_i, clusters_[static_cast<std::size_t>(best_k)].id));
+  }
+
+  bool try_interaction(int k, const Eigen::Isometry3d* hand_prior, FrameResult& out) {
+    // With the object known, only the interactions that hold it.
+    std::vector<std::size_t> tpls;
+    for (const std::size_t t : interactions_) {
+      if (!object_.active || set_.templates[t].object == set_.templates[object_.tpl].name)
+        tpls.push_back(t);
+    }
+    if (tpls.empty())
+      tpls = interactions_;
+    auto cs = run(tpls, k, nullptr, hand_prior);
+    if (cs.empty())
+      return false;
+    held_ = tpls;
+    const std::size_t best = best_of(cs);
+    if (!plausible(cs[best], nullptr, nullptr))
+      return false;
+    out.tracks.clear();
+    hand_ = {};
+    remember(hand_, tpls[best], cs[best].T_camera_model, false);
+    out.tracks.push_back(make_track("hand", cs, best, clusters_[static_cast<std::size_t>(k)].id));
+    interacting_ = true;  // the object's memory stays: it is refined from it while held
+    out.state = TrackState::interaction;
+    push_held_object(out);
+    return true;
+  }
+
+  // The object's track from the interaction template's pose.
+  void push_held_object(FrameResult& out) {
+    const Track* h = out.track("hand");
+    if (h == nullptr)
+      return;
+    const Template& t = set_.at(h->template_name);
+    Track o;
+    o.role = "object";
+    o.template_name = t.object;
+    o.T_camera_model = h->T_camera_model * t.T_model_object;
+    o.rmse = h->rmse;
+    o.score = h->score;
+    o.fitness = h->fitness;
+    o.cluster = h->cluster;
+    // Refined by the object's own template on the same cluster: from its own track while it
+    // has one (tracked before the hand closed on it), else from the held pose.
+    const Template* ot = set_.find(t.object);
+    const int k = index_of(h->cluster);
+    if (ot != nullptr && k >= 0) {
+      const auto oi = static_cast<std::size_t>(ot - set_.templates.data());
+      // Two starts: the pose the held object has in the interaction template, and the
+      // object's own track; the better fit wins.
+      // A refinement that slides more than 3 cm off its start has left the object.
+      const auto near = [](const Candidate& r, const Eigen::Isometry3d& start) {
+        return (r.T_camera_model.translation() - start.translation()).norm() < 0.03;
+      };
+      Candidate c = refine(oi, k, o.T_camera_model);
+      if (!near(c, o.T_camera_model))
+        c = Candidate{};
+      const bool own = object_.active && object_.tpl == oi;
+      if (own) {
+        const Eigen::Isometry3d start = predicted(object_);
+        const Candidate d = refine(oi, k, start);
+        if (near(d, start) && d.score < c.score)
+          c = d;
+      }
+      if (plausible(c, nullptr, nullptr)) {
+        o.T_camera_model = c.T_camera_model;
+        o.rmse = c.rmse;
+        o.score = c.score;
+        o.fitness = c.fitness;
+        remember(object_, oi, c.T_camera_model, own);
+      } else {
+        object_ = {};
+      }
+    }
+    out.tracks.push_back(o);
+  }
+
+  TemplateSet set_;
+  MatcherParams p_;
+  bool grasping_ = false;
+  std::vector<detail::PreparedTemplate> prepared_;
+  std::vector<std::size_t> gestures_, approach_, objects_, interactions_;
+  std::vector<std::size_t> held_;  // the interaction templates of the object held
+  std::vector<detail::ClusterCloud> clusters_;
+  mutable std::vector<Eigen::Vector3f> moved_;
+  TrackMemory hand_, object_;
+  int object_cluster_ = -1;
+  bool interacting_ = false;
+  int frame_ = 0;
+};
+
+}  // namespace handpose

@@ -1,0 +1,212 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <handpose/matching.hpp>
+#include <handpose/synth.hpp>
+#include <support/catch.hpp>
+
+using namespace handpose;
+namespace hs = handpose::synth;
+
+namespace {
+
+// Noise-free templates rendered once for the file.
+const TemplateSet& all_templates() {
+  static const TemplateSet t = hs::make_templates();
+  return t;
+}
+
+TemplateSet only(const std::vector<std::string>& names) {
+  TemplateSet s;
+  for (const auto& n : names)
+    s.add(all_templates().at(n));
+  return s;
+}
+
+EstimatorParams gesture_params() {
+  EstimatorParams p;
+  p.matcher.mode = MatchMode::gestures;
+  p.matcher.seed = 3;
+  return p;
+}
+
+// A frame of the hand in `pose` at T (wall behind), rendered with the Kinect model.
+std::vector<Eigen::Vector3f> frame_of(const char* pose, const Eigen::Isometry3d& T,
+                                      bool hand = true, std::uint64_t seed = 1) {
+  hs::SceneSpec spec;
+  spec.pose = hs::HandPose::named(pose);
+  spec.T_camera_hand = T;
+  spec.hand = hand;
+  return hs::DepthCamera{}.render(hs::make_scene(spec), seed).points;
+}
+
+double translation_error(const Track& t, const Eigen::Isometry3d& truth) {
+  return (t.T_camera_model.translation() - truth.translation()).norm();
+}
+
+}  // namespace
+
+TEST_CASE("Algorithm 2: search on the first frame, then tracking; the label follows the gesture",
+          "[matching]") {
+  HandPoseEstimator est(only({"palm", "gun", "fist"}), gesture_params());
+  const auto seq = hs::make_sequence("static", {.seed = 4});
+  std::vector<std::string> labels;
+  for (const int i : {0, 1, 2, 3, 60, 61, 62, 63, 64, 120, 121, 122, 123, 124}) {
+    const auto& r = est.process(seq.render(static_cast<std::size_t>(i)).points);
+    const Track* h = r.track("hand");
+    REQUIRE(h != nullptr);
+    CHECK(r.state == (i == 0 ? TrackState::searching : TrackState::tracking));
+    CHECK(h->candidates.size() == 3);
+    double sum = 0.0;
+    for (const auto& c : h->candidates)
+      sum += c.probability;
+    CHECK(sum == Approx(1.0));
+    labels.push_back(h->template_name);
+    CHECK(translation_error(*h, seq.frames[static_cast<std::size_t>(i)].truth.T_camera_hand) <
+          0.02);
+    CHECK(r.timings_ms.total >= r.timings_ms.matching);
+  }
+  // Right from the start, and within the two frames of hysteresis after each change.
+  for (const std::size_t k : {0u, 1u, 2u, 3u})
+    CHECK(labels[k] == "palm");
+  for (const std::size_t k : {6u, 7u, 8u})
+    CHECK(labels[k] == "gun");
+  for (const std::size_t k : {11u, 12u, 13u})
+    CHECK(labels[k] == "fist");
+}
+
+TEST_CASE("the tracking module: loss when the hand leaves, recovery when it returns or jumps",
+          "[matching]") {
+  HandPoseEstimator est(only({"palm", "gun", "fist"}), gesture_params());
+  const Eigen::Isometry3d T = hs::canonical_view(1.8);
+  REQUIRE(est.process(frame_of("palm", T)).state == TrackState::searching);
+  REQUIRE(est.process(frame_of("palm", T)).state == TrackState::tracking);
+  // The hand leaves: the track coasts (lost) for a few frames, then nothing is tracked.
+  const auto away = frame_of("palm", T, false);
+  CHECK(est.process(away).state == TrackState::lost);
+  CHECK(est.process(away).state == TrackState::lost);
+  CHECK(est.process(away).state == TrackState::lost);
+  const auto& gone = est.process(away);
+  CHECK(gone.state == TrackState::empty);
+  CHECK(gone.tracks.empty());
+  // It comes back elsewhere: a fresh search finds it.
+  Eigen::Isometry3d back = T;
+  back.translation() += Eigen::Vector3d(0.15, -0.05, 0.0);
+  const auto& again = est.process(frame_of("fist", back));
+  CHECK(again.state == TrackState::searching);
+  REQUIRE(again.track("hand") != nullptr);
+  CHECK(again.track("hand")->template_name == "fist");
+  CHECK(translation_error(*again.track("hand"), back) < 0.02);
+  // A sudden jump of 25 cm between two frames (no hand moves that fast): not tracked through;
+  // the track is re-initialised on the hand where it now is.
+  Eigen::Isometry3d jump = back;
+  jump.translation() += Eigen::Vector3d(-0.25, 0.0, 0.0);
+  const auto& j = est.process(frame_of("fist", jump));
+  CHECK(j.state == TrackState::searching);
+  REQUIRE(j.track("hand") != nullptr);
+  CHECK(translation_error(*j.track("hand"), jump) < 0.02);
+  // reset() forgets the track.
+  est.reset();
+  CHECK(est.process(frame_of("fist", jump)).state == TrackState::searching);
+}
+
+TEST_CASE("matching is deterministic for a seed and every thread count", "[matching][threads]") {
+  const auto seq = hs::make_sequence("static", {.seed = 9, .frames = 4});
+  std::vector<std::vector<Eigen::Vector3f>> frames;
+  for (std::size_t i = 0; i < seq.size(); ++i)
+    frames.push_back(seq.render(i).points);
+  const auto run = [&](int threads) {
+    EstimatorParams p = gesture_params();
+    p.matcher.num_threads = threads;
+    HandPoseEstimator est(only({"palm", "gun", "fist"}), p);
+    std::vector<FrameResult> out;
+    for (const auto& f : frames)
+      out.push_back(est.process(f));
+    return out;
+  };
+  const auto a = run(1), b = run(2), c = run(1);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    REQUIRE(a[i].tracks.size() == 1);
+    for (const auto* other : {&b[i], &c[i]}) {
+      REQUIRE(other->tracks.size() == 1);
+      CHECK(other->tracks[0].template_name == a[i].tracks[0].template_name);
+      CHECK(other->tracks[0].T_camera_model.matrix() == a[i].tracks[0].T_camera_model.matrix());
+      CHECK(other->tracks[0].rmse == a[i].tracks[0].rmse);
+    }
+  }
+}
+
+TEST_CASE("Algorithm 3: the object named on the first frame, then the interaction", "[matching]") {
+  EstimatorParams p;
+  p.matcher.mode = MatchMode::grasping;
+  p.matcher.seed = 2;
+  HandPoseEstimator est(all_templates(), p);
+  CHECK(est.matcher().grasping());
+  const auto seq = hs::make_sequence("ball", {.seed = 2, .speed = 3.0});
+  int touching = 0, interaction = 0;
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    const auto& r = est.process(seq.render(i).points);
+    const auto& truth = seq.frames[i].truth;
+    if (i == 0) {
+      CHECK(r.state == TrackState::searching);
+      REQUIRE(r.track("object") != nullptr);
+      CHECK(r.track("object")->template_name == "ball");
+      CHECK(translation_error(*r.track("object"), truth.T_camera_object) < 0.01);
+      REQUIRE(r.track("hand") != nullptr);
+      CHECK(r.track("hand")->template_name == "approach_1");
+    }
+    if (truth.touching) {
+      ++touching;
+      if (r.state == TrackState::interaction) {
+        ++interaction;
+        REQUIRE(r.track("hand") != nullptr);
+        CHECK(r.track("hand")->template_name == "hand_ball");
+        REQUIRE(r.track("object") != nullptr);
+        CHECK(r.track("object")->template_name == "ball");
+      }
+    } else if (r.state != TrackState::interaction) {
+      CHECK(r.tracks.size() == 2);  // hand and object apart
+    }
+  }
+  CHECK(touching > 10);
+  CHECK(interaction >= touching * 9 / 10);
+}
+
+TEST_CASE("bad input: empty, all-NaN and cluster-free frames; odd template sets", "[matching]") {
+  HandPoseEstimator est(only({"palm", "fist"}), gesture_params());
+  const std::vector<Eigen::Vector3f> empty;
+  CHECK(est.process(empty).state == TrackState::empty);
+  CHECK(est.process(empty).tracks.empty());
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const std::vector<Eigen::Vector3f> holes(640 * 480, Eigen::Vector3f(nan, nan, nan));
+  CHECK(est.process(holes).state == TrackState::empty);
+  // A wall and nothing else: the plane is removed, no cluster remains.
+  const auto wall = frame_of("palm", hs::canonical_view(1.8), false);
+  const auto& w = est.process(wall);
+  CHECK(w.state == TrackState::empty);
+  CHECK(w.cluster_count == 0);
+  // Then a hand: found as usual.
+  CHECK(est.process(frame_of("fist", hs::canonical_view(1.8))).track("hand")->template_name ==
+        "fist");
+  // One template: it is the answer, with probability 1.
+  HandPoseEstimator one(only({"palm"}), gesture_params());
+  const auto& r = one.process(frame_of("palm", hs::canonical_view(1.8)));
+  REQUIRE(r.track("hand") != nullptr);
+  CHECK(r.track("hand")->candidates.size() == 1);
+  CHECK(r.track("hand")->candidates[0].probability == Approx(1.0));
+  // Sets that cannot work are refused when the estimator is made.
+  CHECK_THROWS_WITH(HandPoseEstimator(TemplateSet{}), Contains("empty"));
+  CHECK_THROWS_WITH(HandPoseEstimator(only({"ball"})), Contains("gesture"));
+  EstimatorParams named = gesture_params();
+  named.matcher.gestures = {"palm", "wave"};
+  CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), named), Contains("wave"));
+  EstimatorParams bad = gesture_params();
+  bad.matcher.loss_score = 0.0;
+  CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), bad), Contains("loss_score"));
+  bad = gesture_params();
+  bad.clusters.eps = -1.0;
+  CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), bad), Contains("eps"));
+}
