@@ -12,6 +12,7 @@ handpose_benchmark(icp_bench)
 handpose_benchmark(search_bench)
 handpose_benchmark(segmentation_bench)
 handpose_benchmark(synth_bench)
+handpose_benchmark(matching_bench)
 
 # Not a timing: the stochastic ICP success rate against the initial angle.
 add_executable(stochastic_success stochastic_success.cpp)
@@ -21,7 +22,7 @@ target_compile_options(stochastic_success PRIVATE ${HANDPOSE_WARNINGS})
 
 # CI builds the benchmarks and smoke-runs them; it never judges their times.
 if(HANDPOSE_BUILD_TESTS)
-  foreach(b icp_bench search_bench segmentation_bench synth_bench)
+  foreach(b icp_bench search_bench segmentation_bench synth_bench matching_bench)
     add_test(NAME smoke_${b} COMMAND ${b} --benchmark_min_time=0.01)
   endforeach()
   add_test(NAME smoke_stochastic_success COMMAND stochastic_success 2)

@@ -271,6 +271,7 @@ class PoseMatcher {
     object_ = {};
     frame_ = 0;
     interacting_ = false;
+    retry_in_ = 0;
   }
 
   /// One frame: the clusters of cloud[indices] (Clustering labels, one per entry of
@@ -683,8 +684,16 @@ class PoseMatcher {
       const Eigen::Isometry3d ph = predicted(hand_), po = predicted(object_);
       const int kh = cluster_at(hand_.tpl, ph);
       const int ko = cluster_at(object_.tpl, po);
-      if (kh >= 0 && kh == ko && try_interaction(kh, &ph, out))
-        return;
+      if (kh >= 0 && kh == ko) {
+        // Merged. A failed interaction search is retried every few frames, not every frame.
+        if (retry_in_ <= 0) {
+          if (try_interaction(kh, &ph, out))
+            return;
+          retry_in_ = 5;
+        } else {
+          --retry_in_;
+        }
+      }
     }
     if (!object_.active) {
       // Algorithm 3's start: which cluster is the object?
@@ -720,9 +729,11 @@ class PoseMatcher {
       return;
     }
     // Apart: track both.
+    // The hand is associated by its own points, so it may share the object's cluster (merged
+    // while the interaction does not fit yet); only a new search avoids the object's cluster.
     const TrackState so = follow(object_, {object_.tpl}, "object", out);
     const int ko = out.tracks.empty() ? -1 : index_of(out.tracks.back().cluster);
-    const TrackState sh = follow(hand_, approach_, "hand", out, ko);
+    const TrackState sh = follow(hand_, approach_, "hand", out, hand_.active ? -1 : ko);
     if (so == TrackState::tracking && sh == TrackState::tracking)
       out.state = TrackState::tracking;
     else if (so == TrackState::empty && sh == TrackState::empty)
@@ -856,6 +867,7 @@ class PoseMatcher {
   TrackMemory hand_, object_;
   int object_cluster_ = -1;
   bool interacting_ = false;
+  int retry_in_ = 0;  // frames before a failed interaction search is tried again
   int frame_ = 0;
 };
 

@@ -216,7 +216,8 @@ inline double sweep(double s) {
 /// - "ball", "bottle": the object on a table; the hand reaches in from the right through
 ///   approach_1, approach_2, approach_3, grasps (grasp_ball / grasp_bottle, touching) and
 ///   lifts the object 15 cm. 150 frames.
-/// - "gestures": every named pose in turn, 20 frames each, with small motions.
+/// - "gestures": every named pose in turn, 20 frames each, with small motions, each seen from
+///   its template's view (template_view), turning into it over its first 8 frames.
 /// The scene: a wall at wall_distance (facing the camera), a table for the grasping
 /// sequences (its top 25 cm below the optical axis), the hand with its forearm.
 /// @throws std::invalid_argument for an unknown name or bad parameters
@@ -291,6 +292,15 @@ inline double sweep(double s) {
       const auto k = std::min(names.size() - 1, static_cast<std::size_t>(s * names.size()));
       truth.gesture = names[k];
       T_hand = template_view(truth.gesture, d);
+      if (k > 0) {
+        // A gesture seen from another view than the one before turns into it over the first
+        // 40% of its time (a hand turns; it does not jump).
+        const Eigen::Quaterniond from(template_view(names[k - 1], d).linear());
+        const Eigen::Quaterniond to(T_hand.linear());
+        const double u = std::clamp(
+            (s * static_cast<double>(names.size()) - static_cast<double>(k)) / 0.4, 0.0, 1.0);
+        T_hand.linear() = from.slerp(u, to).toRotationMatrix();
+      }
       const Eigen::Isometry3d W = wobble(static_cast<double>(k));
       T_hand.linear() = W.linear() * T_hand.linear();
       T_hand.translation() += W.translation();

@@ -1,0 +1,83 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+//
+// The whole frame through HandPoseEstimator::process (issue #5): a VGA Kinect v1 frame of
+// the `static` sequence (wall, open hand and forearm at 1.8 m), palm / gun / fist templates.
+// See benchmarks/README.md.
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+#include <handpose/matching.hpp>
+#include <handpose/synth.hpp>
+
+namespace {
+
+namespace hs = handpose::synth;
+
+struct Data {
+  handpose::TemplateSet templates;
+  std::vector<std::vector<Eigen::Vector3f>> frames;  // frames 0..19 of static, seed 1
+};
+
+const Data& data() {
+  static const Data d = [] {
+    Data out;
+    const auto all = hs::make_templates();
+    for (const char* n : {"palm", "gun", "fist"})
+      out.templates.add(all.at(n));
+    const auto seq = hs::make_sequence("static", {.seed = 1});
+    for (std::size_t i = 0; i < 20; ++i)
+      out.frames.push_back(seq.render(i).points);
+    return out;
+  }();
+  return d;
+}
+
+handpose::EstimatorParams params(int threads) {
+  handpose::EstimatorParams p;
+  p.matcher.mode = handpose::MatchMode::gestures;
+  p.matcher.num_threads = threads;
+  p.matcher.seed = 1;
+  return p;
+}
+
+// A tracking frame: the estimator has found the hand already; each iteration processes the
+// next of 19 frames (cycling), as a live stream does.
+void BM_ProcessTrackingFrame(benchmark::State& state) {
+  const auto& d = data();
+  handpose::HandPoseEstimator est(d.templates, params(static_cast<int>(state.range(0))));
+  (void)est.process(d.frames[0]);
+  std::size_t i = 1;
+  handpose::StageTimings sum;
+  std::int64_t n = 0;
+  for (auto _ : state) {
+    const auto& r = est.process(d.frames[i]);
+    benchmark::DoNotOptimize(r.tracks.data());
+    sum.planes += r.timings_ms.planes;
+    sum.clusters += r.timings_ms.clusters;
+    sum.matching += r.timings_ms.matching;
+    ++n;
+    i = i + 1 < d.frames.size() ? i + 1 : 1;
+  }
+  state.counters["planes_ms"] = sum.planes / static_cast<double>(n);
+  state.counters["clusters_ms"] = sum.clusters / static_cast<double>(n);
+  state.counters["matching_ms"] = sum.matching / static_cast<double>(n);
+}
+BENCHMARK(BM_ProcessTrackingFrame)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The first, initialising frame: stochastic ICP of the three templates.
+void BM_ProcessFirstFrame(benchmark::State& state) {
+  const auto& d = data();
+  handpose::HandPoseEstimator est(d.templates, params(static_cast<int>(state.range(0))));
+  for (auto _ : state) {
+    est.reset();
+    const auto& r = est.process(d.frames[0]);
+    benchmark::DoNotOptimize(r.tracks.data());
+  }
+}
+BENCHMARK(BM_ProcessFirstFrame)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
