@@ -15,9 +15,9 @@ namespace {
 
 // The VGA scene at QVGA (320 x 240): a wall at 2 m, a table, a hand and arm at 1.8 m.
 const ht::Scene& scene() {
-  static const ht::Scene s = ht::render(
-      ht::vga_scene_parts(), 21, {},
-      {.width = 320, .height = 240, .fx = 287.9, .fy = 287.9, .cx = 159.5, .cy = 119.5});
+  static const ht::Scene s =
+      ht::render(ht::vga_scene_parts(), 21, {},
+                 {.width = 320, .height = 240, .fx = 287.9, .fy = 287.9, .cx = 159.5, .cy = 119.5});
   return s;
 }
 
@@ -74,9 +74,8 @@ TEST_CASE("remove_planes peels off the wall and the table and keeps the hand", "
 TEST_CASE("remove_planes stops when a plane is too small", "[segmentation]") {
   const auto& s = scene();
   // The table holds about a fifth of the frame: with min_share 0.3 only the wall goes.
-  const auto r = remove_planes(s.points, {.ransac = {.distance_threshold = 0.025},
-                                          .max_planes = 3,
-                                          .min_share = 0.3});
+  const auto r = remove_planes(
+      s.points, {.ransac = {.distance_threshold = 0.025}, .max_planes = 3, .min_share = 0.3});
   REQUIRE(r.planes.size() == 1);
   CHECK(share_remaining(r.remaining, ht::Part::table) > 0.99);
   const auto none = remove_planes(s.points, {.max_planes = 0});
@@ -87,6 +86,31 @@ TEST_CASE("remove_planes stops when a plane is too small", "[segmentation]") {
   CHECK(none.remaining.size() == finite);
   const auto big = remove_planes(s.points, {.min_inliers = s.points.size()});
   CHECK(big.planes.empty());
+}
+
+TEST_CASE("remove_planes keeps a plane narrower than min_extent (an open hand up close)",
+          "[segmentation]") {
+  // A wall at 2 m and a flat 16 x 16 cm patch of 8,000 points at 1.2 m: both planes of many
+  // points; only the wall is wide.
+  handpose::Rng rng(5);
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < 40000; ++i)
+    pts.emplace_back(static_cast<float>(2.0 * rng.unit() - 1.0),
+                     static_cast<float>(1.5 * rng.unit() - 0.75), 2.0f);
+  for (int i = 0; i < 8000; ++i)
+    pts.emplace_back(static_cast<float>(0.16 * rng.unit()), static_cast<float>(0.16 * rng.unit()),
+                     1.2f);
+  const RemovePlanesParams any{
+      .ransac = {.distance_threshold = 0.01}, .min_inliers = 1000, .min_share = 0.01};
+  CHECK(remove_planes(pts, any).planes.size() == 2);
+  RemovePlanesParams wide = any;
+  wide.min_extent = 0.4;
+  const auto r = remove_planes(pts, wide);
+  REQUIRE(r.planes.size() == 1);
+  CHECK(r.planes[0].inliers.size() == 40000);
+  CHECK(r.remaining.size() == 8000);
+  wide.min_extent = -1.0;
+  CHECK_THROWS_WITH(remove_planes(pts, wide), Contains("min_extent"));
 }
 
 TEST_CASE("remove_planes on an index subset keeps its order; bad input", "[segmentation]") {

@@ -91,9 +91,11 @@ struct MatcherParams {
   // The tracking module (beyond the paper); each part switchable.
   bool predict = true;  ///< constant velocity on SE(3) before ICP
   bool detect_loss = true;
-  double loss_score = 0.015;  ///< [m] a track whose score passes this is lost
-  double min_fitness = 0.5;   ///< ... or whose share of matched template points falls below
-  double max_speed = 4.0;     ///< [m/s] ... or that jumps faster than a hand moves
+  /// [m] a track whose score passes this is lost; scaled by (z / 1.8 m)^2 beyond 1.8 m, as
+  /// the Kinect's depth noise grows (z the track's depth).
+  double loss_score = 0.015;
+  double min_fitness = 0.5;  ///< ... or whose share of matched template points falls below
+  double max_speed = 4.0;    ///< [m/s] ... or that jumps faster than a hand moves
   double frame_interval = 1.0 / 30.0;  ///< [s]
   /// On a loss, first a stochastic search confined within this rotation of the last good pose
   /// (then, if that fails too, the full search).
@@ -492,7 +494,9 @@ class PoseMatcher {
       return false;
     if (!p_.detect_loss)
       return true;
-    if (c.score > p_.loss_score || c.fitness < p_.min_fitness)
+    const double z = c.T_camera_model.translation().z();
+    const double bound = p_.loss_score * std::max(1.0, z * z / (1.8 * 1.8));
+    if (c.score > bound || c.fitness < p_.min_fitness)
       return false;
     if (m != nullptr && m->active && predicted != nullptr) {
       const double jump = (c.T_camera_model.translation() - predicted->translation()).norm();

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <stdexcept>
 #include <vector>
@@ -24,8 +25,12 @@ struct RemovePlanesParams {
   int max_planes = 2;          ///< a wall and a table in the grasping scenes
   /// A plane is removed only while it holds at least this many points ...
   std::size_t min_inliers = 500;
-  /// ... and at least this share of the finite input points.
+  /// ... and at least this share of the finite input points ...
   double min_share = 0.05;
+  /// ... and its inliers span at least this much [m] (the second side of their bounding box,
+  /// so a long thin strip does not count): a wall or a table, not an open hand close to the
+  /// camera. 0 = any size.
+  double min_extent = 0.0;
 
   void validate() const {
     ransac.validate();
@@ -34,6 +39,8 @@ struct RemovePlanesParams {
     if (!(min_share >= 0.0 && min_share <= 1.0)) {
       throw std::invalid_argument("RemovePlanesParams: min_share must be in [0, 1]");
     }
+    if (!(min_extent >= 0.0) || !std::isfinite(min_extent))
+      throw std::invalid_argument("RemovePlanesParams: min_extent must be >= 0 and finite");
   }
 };
 
@@ -48,6 +55,33 @@ struct PlaneRemoval {
 };
 
 namespace detail {
+
+/// The second side of the inliers' bounding box in the plane's own axes [m].
+template <point_cloud Cloud>
+double plane_span(const Cloud& cloud, const PlaneFit& fit) {
+  const Eigen::Vector3d n = fit.plane.head<3>();
+  const Eigen::Vector3d u = n.unitOrthogonal();
+  const Eigen::Vector3d v = n.cross(u);
+  // The shorter side of the inliers' bounding box in the in-plane axes (u, v) and in the same
+  // axes turned by 45 degrees; the larger of the two (a diagonal strip is not wide).
+  double lo[4], hi[4];
+  for (int k = 0; k < 4; ++k) {
+    lo[k] = std::numeric_limits<double>::infinity();
+    hi[k] = -lo[k];
+  }
+  const Eigen::Vector3d a = (u + v).normalized(), b = (u - v).normalized();
+  for (const std::uint32_t i : fit.inliers) {
+    const Eigen::Vector3d p = point3d(cloud, i);
+    const double c[4] = {p.dot(u), p.dot(v), p.dot(a), p.dot(b)};
+    for (int k = 0; k < 4; ++k) {
+      lo[k] = std::min(lo[k], c[k]);
+      hi[k] = std::max(hi[k], c[k]);
+    }
+  }
+  const double box1 = std::min(hi[0] - lo[0], hi[1] - lo[1]);
+  const double box2 = std::min(hi[2] - lo[2], hi[3] - lo[3]);
+  return std::max(box1, box2);
+}
 
 template <point_cloud Cloud>
 PlaneRemoval remove_planes(const Cloud& cloud, FiniteInput in, const RemovePlanesParams& p) {
@@ -65,6 +99,8 @@ PlaneRemoval remove_planes(const Cloud& cloud, FiniteInput in, const RemovePlane
     rp.seed = splitmix64(p.ransac.seed + static_cast<std::uint64_t>(k));
     PlaneFit fit = fit_plane_ransac(cloud, std::span<const std::uint32_t>(remaining), rp);
     if (!fit.ok() || fit.inliers.size() < needed)
+      break;
+    if (p.min_extent > 0.0 && plane_span(cloud, fit) < p.min_extent)
       break;
     if (removed.empty())
       removed.assign(point_count(cloud), 0);
