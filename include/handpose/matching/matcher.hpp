@@ -560,7 +560,7 @@ class PoseMatcher {
     const auto ci = static_cast<std::size_t>(cur - tpls.begin());
     if (ci == best || !std::isfinite(cs[ci].score)) {
       m.challenger_frames = 0;
-      return ci == best ? best : best;
+      return best;  // the current one is best, or failed outright
     }
     if (cs[best].score < cs[ci].score * (1.0 - p_.switch_margin)) {
       if (m.challenger == best) {
