@@ -56,10 +56,9 @@ const std::vector<Eigen::Vector3f>& blobs() {
 
 // --- RANSAC plane ------------------------------------------------------------------------
 
-void BM_PlaneRansac(benchmark::State& state) {
+// fit_plane_ransac on the VGA frame with `p`, reporting the plane's quality.
+void run_ransac(benchmark::State& state, const handpose::PlaneRansacParams& p) {
   const auto& s = scene();
-  handpose::PlaneRansacParams p{.distance_threshold = threshold, .seed = 1};
-  p.num_threads = static_cast<int>(state.range(0));
   handpose::PlaneFit fit;
   for (auto _ : state) {
     fit = handpose::fit_plane_ransac(s.points, p);
@@ -69,21 +68,17 @@ void BM_PlaneRansac(benchmark::State& state) {
   state.counters["inliers"] = static_cast<double>(fit.inliers.size());
   state.counters["iterations"] = fit.iterations;
 }
+
+void BM_PlaneRansac(benchmark::State& state) {
+  handpose::PlaneRansacParams p{.distance_threshold = threshold, .seed = 1};
+  p.num_threads = static_cast<int>(state.range(0));
+  run_ransac(state, p);
+}
 BENCHMARK(BM_PlaneRansac)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Every one of the 1,000 iterations drawn (confidence 1), as the paper ran it.
 void BM_PlaneRansac1000(benchmark::State& state) {
-  const auto& s = scene();
-  const handpose::PlaneRansacParams p{
-      .distance_threshold = threshold, .confidence = 1.0, .seed = 1};
-  handpose::PlaneFit fit;
-  for (auto _ : state) {
-    fit = handpose::fit_plane_ransac(s.points, p);
-    benchmark::DoNotOptimize(fit.plane);
-  }
-  state.counters["normal_err_deg"] = normal_error_deg(fit.plane);
-  state.counters["inliers"] = static_cast<double>(fit.inliers.size());
-  state.counters["iterations"] = fit.iterations;
+  run_ransac(state, {.distance_threshold = threshold, .confidence = 1.0, .seed = 1});
 }
 BENCHMARK(BM_PlaneRansac1000)->Unit(benchmark::kMillisecond);
 

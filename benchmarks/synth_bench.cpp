@@ -12,16 +12,21 @@ namespace {
 
 namespace hs = handpose::synth;
 
-// Frame 30 of "static" (the open hand at 1.8 m, forearm, wall at 2.0 m), seed 1.
-void BM_RenderHandArmWall(benchmark::State& state) {
-  const auto seq = hs::make_sequence("static", {.seed = 1});
+// Renders frame `index` of sequence `name` (seed 1) with the full sensor model.
+void render_frame(benchmark::State& state, const char* name, std::size_t index) {
+  const auto seq = hs::make_sequence(name, {.seed = 1});
   hs::DepthFrame f;
   for (auto _ : state) {
-    f = seq.render(30);
+    f = seq.render(index);
     benchmark::DoNotOptimize(f.points.data());
   }
   state.counters["finite"] = static_cast<double>(f.finite_count());
-  state.counters["primitives"] = static_cast<double>(seq.frames[30].scene.primitives.size());
+  state.counters["primitives"] = static_cast<double>(seq.frames[index].scene.primitives.size());
+}
+
+// Frame 30 of "static" (the open hand at 1.8 m, forearm, wall at 2.0 m).
+void BM_RenderHandArmWall(benchmark::State& state) {
+  render_frame(state, "static", 30);
 }
 BENCHMARK(BM_RenderHandArmWall)->Unit(benchmark::kMillisecond);
 
@@ -39,13 +44,7 @@ BENCHMARK(BM_RenderHandArmWallIdeal)->Unit(benchmark::kMillisecond);
 
 // Frame 100 of "ball": the hand holding the ball over a table, wall behind.
 void BM_RenderGraspScene(benchmark::State& state) {
-  const auto seq = hs::make_sequence("ball", {.seed = 1});
-  hs::DepthFrame f;
-  for (auto _ : state) {
-    f = seq.render(100);
-    benchmark::DoNotOptimize(f.points.data());
-  }
-  state.counters["finite"] = static_cast<double>(f.finite_count());
+  render_frame(state, "ball", 100);
 }
 BENCHMARK(BM_RenderGraspScene)->Unit(benchmark::kMillisecond);
 

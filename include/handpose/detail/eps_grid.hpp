@@ -316,9 +316,6 @@ class EpsGrid {
   [[nodiscard]] std::uint32_t cell_end(std::size_t c) const { return cell_start_[c + 1]; }
   /// The position in `ids` of the point in a slot.
   [[nodiscard]] std::uint32_t id_position(std::size_t slot) const { return order_[slot]; }
-  [[nodiscard]] const std::vector<double>& xs() const noexcept { return x_; }
-  [[nodiscard]] const std::vector<double>& ys() const noexcept { return y_; }
-  [[nodiscard]] const std::vector<double>& zs() const noexcept { return z_; }
 
   /// A run of whole cells [first_cell, last_cell), contiguous, so their points are the
   /// slots [cell_begin(first_cell), cell_begin(last_cell)).
