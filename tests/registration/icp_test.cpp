@@ -124,6 +124,26 @@ TEST_CASE("icp results do not depend on the thread count", "[icp][determinism][t
   }
 }
 
+TEST_CASE("icp's memory kept between calls carries no state from one call to the next",
+          "[icp][determinism]") {
+  // The search grid and the model copy are recycled across calls on a thread: a call after a
+  // larger and a smaller problem must give the bits of the first call.
+  const SurfacePair a = hand_pair(6, 10 * deg, 0.02);
+  const SurfacePair big = hand_pair(7, 20 * deg, 0.03, 6000, 40000);
+  const SurfacePair small = hand_pair(8, 5 * deg, 0.01, 300, 900);
+  const KdTree tree_a(a.data);
+  const auto first = icp(a.model, tree_a);
+  REQUIRE(first.ok());
+  for (const SurfacePair* other : {&big, &small}) {
+    const KdTree tree(other->data);
+    REQUIRE(icp(other->model, tree).ok());
+    const auto again = icp(a.model, tree_a);
+    CHECK(again.T_target_source.matrix() == first.T_target_source.matrix());
+    CHECK(again.rmse == first.rmse);
+    CHECK(again.iterations == first.iterations);
+  }
+}
+
 TEST_CASE("max correspondence distance and trimming handle partial overlap", "[icp]") {
   // The data shows only half of the model's surface plus a distant clutter blob.
   const SurfacePair s = hand_pair(6, 8 * deg, 0.01);

@@ -47,7 +47,12 @@ TEST_CASE("NnGrid answers are the exact nearest point, with both scans", "[searc
     pts[i + 1] = pts[i];  // duplicates
   std::vector<std::uint32_t> ids(pts.size());
   std::iota(ids.begin(), ids.end(), 0u);
-  const NnGrid wide(pts, ids, true);
+  // `wide` is rebuilt in place over memory that held a larger, different cloud first.
+  const std::vector<Eigen::Vector3f> other = handpose::test::hand_surface(seed + 9, 9000, 0.003);
+  std::vector<std::uint32_t> other_ids(other.size());
+  std::iota(other_ids.begin(), other_ids.end(), 0u);
+  NnGrid wide(other, other_ids, true);
+  wide.build(pts, ids, true);
   const NnGrid base(pts, ids, false);
   const Eigen::Vector3d origin = wide.origin();
   int near_queries = 0;

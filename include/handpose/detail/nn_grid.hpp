@@ -67,6 +67,14 @@ class NnGrid {
   /// `wide` = false keeps the baseline scan even on a CPU with AVX2 (tests compare the two).
   template <point_cloud Cloud>
   NnGrid(const Cloud& cloud, std::span<const std::uint32_t> ids, bool wide = true) {
+    build(cloud, ids, wide);
+  }
+
+  /// Rebuilds over cloud[ids], reusing this grid's memory: a caller that builds frame after
+  /// frame (or recycles a grid, as IcpEngine does) allocates only when a cloud outgrows the
+  /// last one.
+  template <point_cloud Cloud>
+  void build(const Cloud& cloud, std::span<const std::uint32_t> ids, bool wide = true) {
 #if HANDPOSE_NN_GRID_DISPATCH
     __builtin_cpu_init();
     wide_ = wide && __builtin_cpu_supports("avx2");
@@ -74,9 +82,15 @@ class NnGrid {
     (void)wide;
 #endif
     const std::size_t n = ids.size();
+    start_.clear();
+    xs_.clear();
+    ys_.clear();
+    zs_.clear();
+    ids_.clear();
+    cells_ = {0, 0, 0};
+    corners_ = {0, 0, 0};
     if (n == 0)
       return;
-    std::vector<Point> local(n);
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
     Eigen::Vector3d hi = -lo;
     for (const std::uint32_t id : ids) {
@@ -109,8 +123,12 @@ class NnGrid {
     const std::size_t cell_count = static_cast<std::size_t>(cells_[0]) *
                                    static_cast<std::size_t>(cells_[1]) *
                                    static_cast<std::size_t>(cells_[2]);
-    std::vector<std::uint32_t> key(n);
-    std::vector<std::uint32_t> cell_start(cell_count + 1, 0);
+    auto& key = key_;
+    auto& cell_start = cell_start_;
+    auto& local = points_;  // each point's grid-local copy, then (below) in cell order
+    key.resize(n);
+    local.resize(2 * n);
+    cell_start.assign(cell_count + 1, 0);
     for (std::size_t i = 0; i < n; ++i) {
       const Eigen::Vector3d p = point3d(cloud, ids[i]) - lo;
       local[i] = Point{static_cast<float>(p.x()), static_cast<float>(p.y()),
@@ -127,12 +145,11 @@ class NnGrid {
     }
     for (std::size_t c = 0; c < cell_count; ++c)
       cell_start[c + 1] += cell_start[c];
-    std::vector<Point> sorted(n);
-    {
-      std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
-      for (std::size_t i = 0; i < n; ++i)
-        sorted[fill[key[i]]++] = local[i];
-    }
+    // The points in cell order go into the second half of the same buffer.
+    const auto sorted = local.begin() + static_cast<std::ptrdiff_t>(n);
+    fill_.assign(cell_start.begin(), cell_start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i)
+      sorted[fill_[key[i]]++] = local[i];
     // 2. Every corner's block: the cells (x-1..x, y-1..y, z-1..z). Cells x-1 and x of one
     //    (y, z) row are contiguous in the sorted order, so a block is 4 runs, copied in corner
     //    order (sequential writes).
@@ -189,6 +206,14 @@ class NnGrid {
 
   [[nodiscard]] bool empty() const noexcept {
     return ids_.empty();
+  }
+  /// Bytes this grid holds (its storage and build scratch).
+  [[nodiscard]] std::size_t capacity_bytes() const noexcept {
+    return (xs_.capacity() + ys_.capacity() + zs_.capacity()) * sizeof(float) +
+           (start_.capacity() + ids_.capacity() + key_.capacity() + cell_start_.capacity() +
+            fill_.capacity()) *
+               sizeof(std::uint32_t) +
+           points_.capacity() * sizeof(Point) + occupied_.capacity();
   }
   [[nodiscard]] const Eigen::Vector3d& origin() const noexcept {
     return origin_;
@@ -272,14 +297,15 @@ class NnGrid {
   // is about c sqrt(K / n). Right for sampled surfaces (what depth cameras give), within a
   // small factor for curves and volumes, which only changes the cell size, never a result.
   template <point_cloud Cloud>
-  static double estimate_spacing(const Cloud& cloud, std::span<const std::uint32_t> ids,
-                                 const Eigen::Vector3d& lo, const Eigen::Vector3d& extent) {
+  double estimate_spacing(const Cloud& cloud, std::span<const std::uint32_t> ids,
+                          const Eigen::Vector3d& lo, const Eigen::Vector3d& extent) {
     const double c = extent.maxCoeff() / 64.0;
     std::array<int, 3> dims{};
     for (int a = 0; a < 3; ++a) {
       dims[static_cast<std::size_t>(a)] = std::min(64, static_cast<int>(extent[a] / c) + 1);
     }
-    std::vector<std::uint8_t> occupied(static_cast<std::size_t>(dims[0]) * dims[1] * dims[2], 0);
+    auto& occupied = occupied_;
+    occupied.assign(static_cast<std::size_t>(dims[0]) * dims[1] * dims[2], 0);
     std::size_t k = 0;
     for (const std::uint32_t id : ids) {
       const Eigen::Vector3d p = (point3d(cloud, id) - lo) / c;
@@ -464,6 +490,10 @@ class NnGrid {
   std::vector<std::uint32_t> start_;  // corner k's block holds slots [start_[k], start_[k + 1])
   std::vector<float> xs_, ys_, zs_;   // grid-local coordinates, by slot
   std::vector<std::uint32_t> ids_;    // cloud index, by slot
+  // Build scratch, kept for the next build (fresh pages cost more than the build itself).
+  std::vector<Point> points_;
+  std::vector<std::uint32_t> key_, cell_start_, fill_;
+  std::vector<std::uint8_t> occupied_;
 };
 
 }  // namespace handpose::detail

@@ -87,19 +87,27 @@ struct ModelPoints {
   template <point_cloud Cloud>
   static ModelPoints from(const Cloud& cloud) {
     ModelPoints m;
+    m.assign(cloud);
+    return m;
+  }
+
+  /// Fills from `cloud`, reusing this object's memory.
+  template <point_cloud Cloud>
+  void assign(const Cloud& cloud) {
     const std::size_t n = point_count(cloud);
-    m.local.reserve(n);
+    local.clear();
+    local.reserve(n);
+    skipped_nonfinite = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const Eigen::Vector3d p = point3d(cloud, i);
       if (is_finite_point(p)) {
-        m.local.push_back(p);
+        local.push_back(p);
       } else {
-        ++m.skipped_nonfinite;
+        ++skipped_nonfinite;
       }
     }
-    m.sort_spatially();
-    m.recentre();
-    return m;
+    sort_spatially();
+    recentre();
   }
 
   /// Orders the points along a Morton (Z-order) curve, so that consecutive correspondence
@@ -124,7 +132,8 @@ struct ModelPoints {
       x = (x | (x << 2)) & 0x9249249ull;
       return x;
     };
-    std::vector<std::pair<std::uint64_t, std::uint32_t>> keys(local.size());
+    auto& keys = keys_;
+    keys.resize(local.size());
     for (std::size_t i = 0; i < local.size(); ++i) {
       const Eigen::Vector3d c = (local[i] - lo).cwiseProduct(scale);
       keys[i] = {spread(static_cast<std::uint32_t>(c.x())) |
@@ -133,11 +142,17 @@ struct ModelPoints {
                  static_cast<std::uint32_t>(i)};
     }
     std::sort(keys.begin(), keys.end());  // ties by original index: deterministic
-    std::vector<Eigen::Vector3d> sorted(local.size());
+    sorted_.resize(local.size());
     for (std::size_t i = 0; i < keys.size(); ++i)
-      sorted[i] = local[keys[i].second];
-    local.swap(sorted);
+      sorted_[i] = local[keys[i].second];
+    local.swap(sorted_);
   }
+
+ private:
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keys_;  // sort scratch
+  std::vector<Eigen::Vector3d> sorted_;
+
+ public:
 
   /// Every stride-th point (a deterministic subsample for coarse restarts).
   [[nodiscard]] ModelPoints every(std::size_t stride) const {
@@ -175,6 +190,22 @@ struct IcpWorkspace {
     changed.assign(n, 0);
   }
 };
+
+/// The grid the last IcpEngine that ended on this thread left, for the next one to build into.
+inline NnGrid& spare_grid() {
+  thread_local NnGrid grid;
+  return grid;
+}
+
+/// The model copy and workspace icp() reuses on this thread.
+struct IcpScratch {
+  ModelPoints model;
+  IcpWorkspace ws;
+};
+inline IcpScratch& icp_scratch() {
+  thread_local IcpScratch scratch;
+  return scratch;
+}
 
 /// Largest displacement of any model point between two poses: 2 sin(angle/2) radius plus the
 /// centroid's displacement.
@@ -225,10 +256,17 @@ inline constexpr int accel_max_doublings = 6;
 template <point_cloud Data>
 class IcpEngine {
  public:
-  explicit IcpEngine(const KdTree<Data>& tree) : tree_(&tree) {
-    if (!tree.empty())
-      grid_ = NnGrid(tree.cloud(), tree.indices());
+  explicit IcpEngine(const KdTree<Data>& tree) : tree_(&tree), grid_(std::move(spare_grid())) {
+    grid_.build(tree.cloud(), tree.indices());
   }
+  // The grid goes back to this thread's spare for the next engine to build into (on some
+  // machines a fresh page costs more than the scans that use it), unless it is large.
+  ~IcpEngine() {
+    if (grid_.capacity_bytes() <= max_spare_bytes)
+      spare_grid() = std::move(grid_);
+  }
+  IcpEngine(const IcpEngine&) = delete;
+  IcpEngine& operator=(const IcpEngine&) = delete;
 
   /// Far queries go to the kd-tree sooner: for callers that will need its index anyway (the
   /// random restarts of stochastic ICP start far from the data).
@@ -444,6 +482,8 @@ class IcpEngine {
     ws.d2[i] = best_d2;
   }
 
+  static constexpr std::size_t max_spare_bytes = std::size_t{16} << 20;
+
   const KdTree<Data>* tree_;
   NnGrid grid_;
   int seed_ring_ = 4;
@@ -470,6 +510,8 @@ class IcpEngine {
 ///          smooth surfaces, with the error nearly flat: the error alone would stop it early.
 /// @note    Exact nearest neighbours (not approximate); O(iterations * n log m). Threads split
 ///          the correspondence search into fixed blocks: identical results for every count.
+/// @note    Memory: the search grid, the model copy and the per-point state are kept per thread
+///          between calls (the grid up to 16 MB), so calls frame after frame allocate nothing.
 /// @code
 ///   const handpose::KdTree tree(scene);
 ///   const auto r = handpose::icp(model, tree, {.max_correspondence_distance = 0.05});
@@ -481,8 +523,9 @@ template <point_cloud Model, point_cloud Data>
                             const Eigen::Isometry3d& initial = Eigen::Isometry3d::Identity()) {
   params.validate();
   const detail::IcpEngine<Data> engine(data);
-  detail::IcpWorkspace ws;
-  return engine.run(detail::ModelPoints::from(model), initial, params, ws);
+  auto& scratch = detail::icp_scratch();
+  scratch.model.assign(model);
+  return engine.run(scratch.model, initial, params, scratch.ws);
 }
 
 /// RMS distance [m] from the model, moved by T (model -> data), to its nearest data points:
