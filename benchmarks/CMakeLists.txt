@@ -3,7 +3,7 @@ find_package(benchmark REQUIRED)
 # Shared data generators live with the tests (tests/support/clouds.hpp).
 function(handpose_benchmark name)
   add_executable(${name} ${name}.cpp)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/examples)
   target_link_libraries(${name} PRIVATE handpose::handpose benchmark::benchmark)
   target_compile_options(${name} PRIVATE ${HANDPOSE_WARNINGS})
 endfunction()
@@ -16,7 +16,7 @@ handpose_benchmark(matching_bench)
 
 # Not a timing: the stochastic ICP success rate against the initial angle.
 add_executable(stochastic_success stochastic_success.cpp)
-target_include_directories(stochastic_success PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_include_directories(stochastic_success PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/examples)
 target_link_libraries(stochastic_success PRIVATE handpose::handpose)
 target_compile_options(stochastic_success PRIVATE ${HANDPOSE_WARNINGS})
 

@@ -6,3 +6,35 @@ target_compile_options(quickstart PRIVATE ${HANDPOSE_WARNINGS})
 add_executable(evaluate evaluate.cpp)
 target_link_libraries(evaluate PRIVATE handpose::handpose)
 target_compile_options(evaluate PRIVATE ${HANDPOSE_WARNINGS})
+
+# The program most users meet first (README quick start): live OpenNI2, recordings, PLY, PCD,
+# depth images or the synthetic scenes. OpenNI2 is optional: without libopenni2-dev it is built
+# without --device / --oni.
+find_path(HANDPOSE_OPENNI2_INCLUDE_DIR OpenNI.h PATH_SUFFIXES openni2)
+find_library(HANDPOSE_OPENNI2_LIBRARY NAMES OpenNI2)
+add_executable(track_kinect track_kinect.cpp)
+target_link_libraries(track_kinect PRIVATE handpose::handpose)
+target_compile_options(track_kinect PRIVATE ${HANDPOSE_WARNINGS})
+if(HANDPOSE_OPENNI2_INCLUDE_DIR AND HANDPOSE_OPENNI2_LIBRARY)
+  target_include_directories(track_kinect SYSTEM PRIVATE ${HANDPOSE_OPENNI2_INCLUDE_DIR})
+  target_link_libraries(track_kinect PRIVATE ${HANDPOSE_OPENNI2_LIBRARY})
+  target_compile_definitions(track_kinect PRIVATE HANDPOSE_HAVE_OPENNI2=1)
+  message(STATUS "handpose: track_kinect with OpenNI2 (${HANDPOSE_OPENNI2_LIBRARY})")
+else()
+  message(STATUS "handpose: track_kinect without OpenNI2 (install libopenni2-dev for sensors)")
+endif()
+
+if(HANDPOSE_BUILD_TESTS)
+  # Smoke runs: the default scene with every output, a real depth image, and bad arguments.
+  set(_tk_dir ${CMAKE_CURRENT_BINARY_DIR}/track_kinect_test)
+  add_test(NAME track_kinect_synthetic_outputs
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/ball
+                   -DCASE=synthetic -P ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect.cmake)
+  add_test(NAME track_kinect_nyu_depth_png
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/nyu
+                   -DCASE=nyu -DDATA=${HANDPOSE_REAL_DATA_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect.cmake)
+  add_test(NAME track_kinect_bad_arguments
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/bad
+                   -DCASE=bad -P ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect.cmake)
+endif()

@@ -22,6 +22,8 @@
 #include <handpose/matching.hpp>
 #include <handpose/synth.hpp>
 
+#include "common/synthetic.hpp"
+
 namespace {
 
 struct Options {
@@ -75,54 +77,28 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty())
-    return std::nan("");
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
-}
+using handpose::examples::percentile;
 
-double angle_deg(const Eigen::Matrix3d& R) {
-  return std::acos(std::clamp((R.trace() - 1.0) / 2.0, -1.0, 1.0)) * 180.0 / std::numbers::pi;
-}
-
-struct Report {
+struct Report : handpose::examples::Accuracy {
   std::string sequence;
-  int frames = 0, correct = 0, touching = 0, interaction_chosen = 0;
-  bool object_identified = false;
-  std::vector<double> rot_deg, trans_mm, object_mm, rmse_mm;
   double planes = 0, clusters = 0, matching = 0, total = 0, first_ms = 0;
   std::vector<double> tracking_ms;
 };
 
 Report run(const std::string& name, const Options& o, const handpose::TemplateSet& all) {
   namespace hs = handpose::synth;
+  namespace ex = handpose::examples;
   const auto seq = hs::make_sequence(name, {.seed = o.seed,
                                             .hand_distance = o.hand_distance,
                                             .noise_scale = o.noise_scale,
                                             .frames = o.frames});
-  const bool grasping = name == "ball" || name == "bottle";
-  // The paper's sets: palm, gun and fist for `static` and `rotate`; every gesture for
-  // `gestures`; objects, approach poses and interactions for grasping.
-  handpose::TemplateSet set;
-  for (const auto& t : all.templates) {
-    if (grasping || t.kind == handpose::TemplateKind::gesture)
-      set.add(t);
-  }
-  handpose::EstimatorParams ep;
-  ep.matcher.num_threads = o.threads;
-  ep.matcher.seed = o.seed;
-  ep.matcher.mode = grasping ? handpose::MatchMode::grasping : handpose::MatchMode::gestures;
-  if (name == "static" || name == "rotate")
-    ep.matcher.gestures = {"palm", "gun", "fist"};
-  handpose::HandPoseEstimator est(std::move(set), ep);
+  handpose::HandPoseEstimator est(ex::template_set_for(name, all),
+                                  ex::estimator_params_for(name, o.seed, o.threads));
   Report r;
   r.sequence = name;
   for (std::size_t i = 0; i < seq.size(); ++i) {
     const auto frame = seq.render(i);
     const auto& res = est.process(frame.points);
-    const auto& truth = seq.frames[i].truth;
-    ++r.frames;
     if (i == 0) {
       r.first_ms = res.timings_ms.total;
     } else {
@@ -132,29 +108,7 @@ Report run(const std::string& name, const Options& o, const handpose::TemplateSe
       r.matching += res.timings_ms.matching;
       r.total += res.timings_ms.total;
     }
-    const handpose::Track* hand = res.track("hand");
-    const std::string got = hand != nullptr ? hand->template_name : "";
-    const std::string expected = truth.touching ? "hand_" + truth.object : truth.gesture;
-    r.correct += got == expected ? 1 : 0;
-    if (truth.touching) {
-      ++r.touching;
-      r.interaction_chosen += got == expected ? 1 : 0;
-    }
-    if (hand != nullptr) {
-      r.rot_deg.push_back(
-          angle_deg(truth.T_camera_hand.linear().transpose() * hand->T_camera_model.linear()));
-      r.trans_mm.push_back(
-          (hand->T_camera_model.translation() - truth.T_camera_hand.translation()).norm() * 1e3);
-      r.rmse_mm.push_back(hand->rmse * 1e3);
-    }
-    const handpose::Track* object = res.track("object");
-    if (!truth.object.empty() && object != nullptr) {
-      if (i == 0)
-        r.object_identified = object->template_name == truth.object;
-      r.object_mm.push_back(
-          (object->T_camera_model.translation() - truth.T_camera_object.translation()).norm() *
-          1e3);
-    }
+    r.add(res, seq.frames[i].truth);
   }
   return r;
 }

@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -209,4 +210,37 @@ TEST_CASE("bad input: empty, all-NaN and cluster-free frames; odd template sets"
   bad = gesture_params();
   bad.clusters.eps = -1.0;
   CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), bad), Contains("eps"));
+}
+
+TEST_CASE("a new search starts on the nearest large cluster, or on the largest when told",
+          "[matching]") {
+  // A hand at 0.9 m with no wall, and behind it a larger thing (a 35 cm square of points at
+  // 1.3 m: too narrow to be taken for a background plane, small enough to be a cluster).
+  hs::SceneSpec spec;
+  spec.wall_distance = 0.0;
+  spec.T_camera_hand = hs::canonical_view(0.9);
+  std::vector<Eigen::Vector3f> frame = hs::DepthCamera{}.render(hs::make_scene(spec), 1).points;
+  const std::size_t hand_points = static_cast<std::size_t>(std::count_if(
+      frame.begin(), frame.end(), [](const Eigen::Vector3f& q) { return q.allFinite(); }));
+  for (int i = 0; i < 120; ++i) {
+    for (int j = 0; j < 120; ++j)
+      frame.emplace_back(-0.175f + 0.003f * static_cast<float>(i),
+                         -0.175f + 0.003f * static_cast<float>(j), 1.3f);
+  }
+  REQUIRE(120u * 120u > hand_points);  // the square is the larger cluster
+  EstimatorParams p = gesture_params();
+  HandPoseEstimator nearest(only({"palm", "fist"}), p);
+  const Track* h = nearest.process(frame).track("hand");
+  REQUIRE(h != nullptr);
+  CHECK(translation_error(*h, spec.T_camera_hand) < 0.02);
+  CHECK(h->template_name == "palm");
+
+  p.matcher.hand_cluster_share = 1.0;
+  HandPoseEstimator largest(only({"palm", "fist"}), p);
+  const Track* b = largest.process(frame).track("hand");
+  REQUIRE(b != nullptr);
+  CHECK(b->T_camera_model.translation().z() > 1.2);
+
+  p.matcher.hand_cluster_share = 0.0;
+  CHECK_THROWS_AS(HandPoseEstimator(only({"palm"}), p), std::invalid_argument);
 }

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <algorithm>
+#include <numbers>
 #include <vector>
 
 #include <handpose/segmentation.hpp>
@@ -111,6 +112,32 @@ TEST_CASE("remove_planes keeps a plane narrower than min_extent (an open hand up
   CHECK(r.remaining.size() == 8000);
   wide.min_extent = -1.0;
   CHECK_THROWS_WITH(remove_planes(pts, wide), Contains("min_extent"));
+}
+
+TEST_CASE("remove_planes measures width across a strip at any angle (a forearm and flat hand)",
+          "[segmentation]") {
+  // A wall at 2 m, and a 90 x 12 cm flat strip at 1.1 m turned by 20, 35 and 60 degrees in its
+  // plane: its bounding box in fixed axes is wide, but the strip is not.
+  for (const double deg : {20.0, 35.0, 60.0}) {
+    handpose::Rng rng(7);
+    std::vector<Eigen::Vector3f> pts;
+    for (int i = 0; i < 40000; ++i)
+      pts.emplace_back(static_cast<float>(2.0 * rng.unit() - 1.0),
+                       static_cast<float>(1.5 * rng.unit() - 0.75), 2.0f);
+    const double a = deg * std::numbers::pi / 180.0;
+    for (int i = 0; i < 9000; ++i) {
+      const double along = 0.9 * rng.unit() - 0.45, across = 0.12 * rng.unit() - 0.06;
+      pts.emplace_back(static_cast<float>(along * std::cos(a) - across * std::sin(a)),
+                       static_cast<float>(along * std::sin(a) + across * std::cos(a)), 1.1f);
+    }
+    const auto r = remove_planes(pts, {.ransac = {.distance_threshold = 0.01},
+                                       .min_inliers = 1000,
+                                       .min_share = 0.01,
+                                       .min_extent = 0.4});
+    REQUIRE(r.planes.size() == 1);
+    CHECK(r.planes[0].inliers.size() == 40000);
+    CHECK(r.remaining.size() == 9000);
+  }
 }
 
 TEST_CASE("remove_planes on an index subset keeps its order; bad input", "[segmentation]") {

@@ -56,6 +56,11 @@ class HandPoseEstimator {
 
   [[nodiscard]] const EstimatorParams& params() const noexcept { return p_; }
   [[nodiscard]] const PoseMatcher& matcher() const noexcept { return matcher_; }
+  /// The last frame's background removal: the planes and the cloud indices left.
+  [[nodiscard]] const PlaneRemoval& background() const noexcept { return background_; }
+  /// The last frame's clusters, one label per index of background().remaining (a Track's
+  /// `cluster` is one of these labels).
+  [[nodiscard]] const Clustering& clusters() const noexcept { return clusters_; }
   /// Forgets the tracks; the next frame searches afresh.
   void reset() { matcher_.reset(); }
 
@@ -68,13 +73,13 @@ class HandPoseEstimator {
       return std::chrono::duration<double, std::milli>(b - a).count();
     };
     const auto t0 = clock::now();
-    const PlaneRemoval bg = remove_planes(cloud, p_.planes);
+    background_ = remove_planes(cloud, p_.planes);
     const auto t1 = clock::now();
-    const Clustering c = bg.remaining.empty()
-                             ? Clustering{}
-                             : cluster_dbscan(cloud, bg.remaining, p_.clusters, workspace_);
+    clusters_ = background_.remaining.empty()
+                    ? Clustering{}
+                    : cluster_dbscan(cloud, background_.remaining, p_.clusters, workspace_);
     const auto t2 = clock::now();
-    matcher_.update(cloud, bg.remaining, c, result_);
+    matcher_.update(cloud, background_.remaining, clusters_, result_);
     const auto t3 = clock::now();
     result_.timings_ms = {ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t0, t3)};
     return result_;
@@ -84,6 +89,8 @@ class HandPoseEstimator {
   EstimatorParams p_;
   PoseMatcher matcher_;
   ClusterWorkspace workspace_;
+  PlaneRemoval background_;
+  Clustering clusters_;
   FrameResult result_;
 };
 

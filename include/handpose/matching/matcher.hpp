@@ -87,6 +87,10 @@ struct MatcherParams {
   // Clusters that can be a hand or an object.
   std::size_t min_cluster_points = 100;
   double max_cluster_extent = 0.7;  ///< [m] a hand with its forearm fits; a wall does not
+  /// A new hand search starts on the cluster nearest the camera among those holding at least
+  /// this share of the largest one's points (a hand held out in front of a body, as in the NYU
+  /// frames, where no background plane is left to remove); 1 = always the largest.
+  double hand_cluster_share = 0.25;
 
   // The tracking module (beyond the paper); each part switchable.
   bool predict = true;  ///< constant velocity on SE(3) before ICP
@@ -120,6 +124,8 @@ struct MatcherParams {
       throw std::invalid_argument("MatcherParams: max_speed and frame_interval must be > 0");
     if (!(switch_margin >= 0.0) || switch_frames < 1)
       throw std::invalid_argument("MatcherParams: switch_margin must be >= 0, switch_frames >= 1");
+    if (!(hand_cluster_share > 0.0 && hand_cluster_share <= 1.0))
+      throw std::invalid_argument("MatcherParams: hand_cluster_share must be in (0, 1]");
     if (!(max_cluster_extent > 0.0))
       throw std::invalid_argument("MatcherParams: max_cluster_extent must be > 0");
   }
@@ -385,14 +391,29 @@ class PoseMatcher {
     return best_count * 4 >= samples && samples > 0 ? best : -1;
   }
 
-  // The cluster a new hand search starts on: the largest (ties: the nearest the camera).
-  [[nodiscard]] int largest_cluster(int exclude = -1) const {
+  // The cluster a new hand search starts on: the one nearest the camera (by its centroid)
+  // among those with at least hand_cluster_share of the largest's points; ties and share 1:
+  // the largest.
+  [[nodiscard]] int search_cluster(int exclude = -1) const {
+    std::size_t largest = 0;
+    for (std::size_t k = 0; k < clusters_.size(); ++k) {
+      if (static_cast<int>(k) != exclude)
+        largest = std::max(largest, clusters_[k].points.size());
+    }
+    const double floor = p_.hand_cluster_share * static_cast<double>(largest);
     int best = -1;
     for (std::size_t k = 0; k < clusters_.size(); ++k) {
-      if (static_cast<int>(k) == exclude)
+      const auto& c = clusters_[k];
+      if (static_cast<int>(k) == exclude || static_cast<double>(c.points.size()) < floor)
         continue;
-      if (best < 0 ||
-          clusters_[k].points.size() > clusters_[static_cast<std::size_t>(best)].points.size())
+      if (best < 0) {
+        best = static_cast<int>(k);
+        continue;
+      }
+      const auto& b = clusters_[static_cast<std::size_t>(best)];
+      const double dc = c.centroid.norm(), db = b.centroid.norm();
+      if (p_.hand_cluster_share < 1.0 ? (dc < db || (dc == db && c.points.size() > b.points.size()))
+                                      : c.points.size() > b.points.size())
         best = static_cast<int>(k);
     }
     return best;
@@ -638,7 +659,7 @@ class PoseMatcher {
       }
       m = {};  // fall back to the full search
     }
-    const int k = largest_cluster(avoid);
+    const int k = search_cluster(avoid);
     if (k < 0)
       return TrackState::empty;
     auto cs = run(tpls, k, nullptr, nullptr);

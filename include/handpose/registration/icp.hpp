@@ -153,7 +153,6 @@ struct ModelPoints {
   std::vector<Eigen::Vector3d> sorted_;
 
  public:
-
   /// Every stride-th point (a deterministic subsample for coarse restarts).
   [[nodiscard]] ModelPoints every(std::size_t stride) const {
     ModelPoints m;

@@ -27,9 +27,9 @@ struct RemovePlanesParams {
   std::size_t min_inliers = 500;
   /// ... and at least this share of the finite input points ...
   double min_share = 0.05;
-  /// ... and its inliers span at least this much [m] (the second side of their bounding box,
-  /// so a long thin strip does not count): a wall or a table, not an open hand close to the
-  /// camera. 0 = any size.
+  /// ... and its inliers span at least this much [m] across their minor in-plane axis (so a
+  /// long strip such as a forearm and flat hand does not count): a wall or a table, not an
+  /// open hand close to the camera. 0 = any size.
   double min_extent = 0.0;
 
   void validate() const {
@@ -56,31 +56,41 @@ struct PlaneRemoval {
 
 namespace detail {
 
-/// The second side of the inliers' bounding box in the plane's own axes [m].
+/// How wide the inliers are [m]: their extent along the minor in-plane principal axis (so a
+/// long strip at any angle, such as a forearm with its flat hand, is narrow and a wall is
+/// wide). Over at most 8,192 inliers taken at a fixed stride: an estimate, slightly low.
 template <point_cloud Cloud>
 double plane_span(const Cloud& cloud, const PlaneFit& fit) {
-  const Eigen::Vector3d n = fit.plane.head<3>();
-  const Eigen::Vector3d u = n.unitOrthogonal();
-  const Eigen::Vector3d v = n.cross(u);
-  // The shorter side of the inliers' bounding box in the in-plane axes (u, v) and in the same
-  // axes turned by 45 degrees; the larger of the two (a diagonal strip is not wide).
-  double lo[4], hi[4];
-  for (int k = 0; k < 4; ++k) {
-    lo[k] = std::numeric_limits<double>::infinity();
-    hi[k] = -lo[k];
+  const std::size_t n = fit.inliers.size();
+  if (n < 2)
+    return 0.0;
+  const Eigen::Vector3d normal = fit.plane.head<3>();
+  const Eigen::Vector3d u = normal.unitOrthogonal();
+  const Eigen::Vector3d v = normal.cross(u);
+  const std::size_t stride = (n + 8191) / 8192;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d second = Eigen::Matrix2d::Zero();
+  std::size_t count = 0;
+  for (std::size_t k = 0; k < n; k += stride) {
+    const Eigen::Vector3d p = point3d(cloud, fit.inliers[k]);
+    const Eigen::Vector2d q(p.dot(u), p.dot(v));
+    mean += q;
+    second += q * q.transpose();
+    ++count;
   }
-  const Eigen::Vector3d a = (u + v).normalized(), b = (u - v).normalized();
-  for (const std::uint32_t i : fit.inliers) {
-    const Eigen::Vector3d p = point3d(cloud, i);
-    const double c[4] = {p.dot(u), p.dot(v), p.dot(a), p.dot(b)};
-    for (int k = 0; k < 4; ++k) {
-      lo[k] = std::min(lo[k], c[k]);
-      hi[k] = std::max(hi[k], c[k]);
-    }
+  mean /= static_cast<double>(count);
+  const Eigen::Matrix2d cov = second / static_cast<double>(count) - mean * mean.transpose();
+  // The major axis is at angle atan2(2 c_uv, c_uu - c_vv) / 2; the minor one across it.
+  const double major = 0.5 * std::atan2(2.0 * cov(0, 1), cov(0, 0) - cov(1, 1));
+  const Eigen::Vector2d minor(-std::sin(major), std::cos(major));
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (std::size_t k = 0; k < n; k += stride) {
+    const Eigen::Vector3d p = point3d(cloud, fit.inliers[k]);
+    const double t = minor.dot(Eigen::Vector2d(p.dot(u), p.dot(v)) - mean);
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
   }
-  const double box1 = std::min(hi[0] - lo[0], hi[1] - lo[1]);
-  const double box2 = std::min(hi[2] - lo[2], hi[3] - lo[3]);
-  return std::max(box1, box2);
+  return hi - lo;
 }
 
 template <point_cloud Cloud>

@@ -1,0 +1,81 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+#pragma once
+// Depth images to organised point clouds (examples and tests; the library has no I/O).
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "png.hpp"
+
+namespace handpose::io {
+
+/// Pinhole intrinsics [px]. The default is the PrimeSense / Kinect v1 one Open3D ships.
+struct Intrinsics {
+  double fx = 525.0, fy = 525.0, cx = 319.5, cy = 239.5;
+};
+
+enum class DepthEncoding {
+  u16,  ///< one 16-bit grey sample per pixel, depth = value * scale (0 = no return)
+  nyu,  ///< NYU hand dataset: 8-bit RGB, depth [mm] = G * 256 + B
+};
+
+struct DepthParams {
+  Intrinsics intrinsics{};
+  DepthEncoding encoding = DepthEncoding::u16;
+  double scale = 0.001;    ///< [m] per unit of the stored value (u16); nyu is always mm
+  double min_depth = 0.0;  ///< [m] values at or below are invalid
+  /// [m] values at or beyond are invalid (NYU clips its background to a 2001 mm plateau).
+  double max_depth = std::numeric_limits<double>::infinity();
+};
+
+/// An organised cloud: width x height points, row-major, NaN where the image has no depth.
+/// Camera frame: x right, y down, z forward [m].
+struct DepthCloud {
+  int width = 0;
+  int height = 0;
+  std::vector<Eigen::Vector3f> points;
+};
+
+/// Back-projects a depth image: x = (u - cx) z / fx, y = (v - cy) z / fy.
+/// @throws std::invalid_argument when the image does not fit the encoding
+inline DepthCloud depth_to_cloud(const Image& img, const DepthParams& p,
+                                 const std::string& name = "depth image") {
+  if (p.encoding == DepthEncoding::u16 && img.channels != 1)
+    throw std::invalid_argument(name + ": u16 depth needs a 1-channel image, this has " +
+                                std::to_string(img.channels) + " (try --depth-encoding nyu)");
+  if (p.encoding == DepthEncoding::nyu && (img.channels < 3 || img.bit_depth != 8))
+    throw std::invalid_argument(name + ": nyu depth needs an 8-bit RGB image");
+  if (!(p.intrinsics.fx > 0.0) || !(p.intrinsics.fy > 0.0) || !(p.scale > 0.0))
+    throw std::invalid_argument(name + ": fx, fy and the depth scale must be > 0");
+  DepthCloud out;
+  out.width = img.width;
+  out.height = img.height;
+  out.points.assign(static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height),
+                    Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()));
+  const double scale = p.encoding == DepthEncoding::nyu ? 0.001 : p.scale;
+  for (int v = 0; v < img.height; ++v) {
+    for (int u = 0; u < img.width; ++u) {
+      const unsigned raw = p.encoding == DepthEncoding::nyu
+                               ? unsigned{img.at(u, v, 1)} * 256u + img.at(u, v, 2)
+                               : img.at(u, v, 0);
+      const double z = raw * scale;
+      if (raw == 0 || z <= p.min_depth || z >= p.max_depth)
+        continue;
+      out.points[static_cast<std::size_t>(v) * static_cast<std::size_t>(img.width) +
+                 static_cast<std::size_t>(u)] =
+          Eigen::Vector3f(static_cast<float>((u - p.intrinsics.cx) * z / p.intrinsics.fx),
+                          static_cast<float>((v - p.intrinsics.cy) * z / p.intrinsics.fy),
+                          static_cast<float>(z));
+    }
+  }
+  return out;
+}
+
+}  // namespace handpose::io

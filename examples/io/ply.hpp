@@ -1,0 +1,251 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+#pragma once
+// PLY (Stanford polygon format) for the examples and tests (the library has no I/O): reads
+// ASCII, binary little- and big-endian; takes `vertex` x y z (float or double) among any other
+// vertex properties and skips every other element (faces, lists, ...). Writes x y z clouds.
+// Malformed input throws std::runtime_error naming the file and what is wrong.
+
+#include <bit>
+#include <utility>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "png.hpp"  // detail::read_file
+
+namespace handpose::io {
+
+namespace detail {
+
+struct PlyProperty {
+  std::string name;
+  int size = 0;  // bytes of the value (or of the list's items)
+  bool is_float = false;
+  bool is_signed = false;
+  int count_size = 0;  // > 0: a list, its count stored in this many bytes
+};
+
+struct PlyElement {
+  std::string name;
+  std::size_t count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+inline bool ply_type(const std::string& t, int& size, bool& is_float, bool& is_signed) {
+  static const struct {
+    const char* a;
+    const char* b;
+    int size;
+    bool f, s;
+  } types[] = {{"char", "int8", 1, false, true},    {"uchar", "uint8", 1, false, false},
+               {"short", "int16", 2, false, true},  {"ushort", "uint16", 2, false, false},
+               {"int", "int32", 4, false, true},    {"uint", "uint32", 4, false, false},
+               {"float", "float32", 4, true, true}, {"double", "float64", 8, true, true}};
+  for (const auto& ty : types) {
+    if (t == ty.a || t == ty.b) {
+      size = ty.size;
+      is_float = ty.f;
+      is_signed = ty.s;
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace detail
+
+/// Reads the vertices of a PLY file as points [file units, metres for depth data].
+inline std::vector<Eigen::Vector3f> read_ply(const std::string& path) {
+  const std::vector<std::uint8_t> file = detail::read_file(path);
+  const auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
+  // Header: lines up to "end_header".
+  std::size_t pos = 0;
+  const auto next_line = [&]() -> std::string {
+    const std::size_t start = pos;
+    while (pos < file.size() && file[pos] != '\n')
+      ++pos;
+    if (pos >= file.size())
+      throw fail("header ends early (no end_header)");
+    std::string line(file.begin() + static_cast<std::ptrdiff_t>(start),
+                     file.begin() + static_cast<std::ptrdiff_t>(pos));
+    ++pos;
+    if (!line.empty() && line.back() == '\r')
+      line.pop_back();
+    return line;
+  };
+  if (file.size() < 4 || next_line() != "ply")
+    throw fail("not a PLY file (no 'ply' magic)");
+  std::string format;
+  std::vector<detail::PlyElement> elements;
+  for (;;) {
+    const std::string line = next_line();
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    if (key == "end_header")
+      break;
+    if (key == "format") {
+      ls >> format;
+    } else if (key == "element") {
+      detail::PlyElement e;
+      if (!(ls >> e.name >> e.count))
+        throw fail("bad element line '" + line + "'");
+      elements.push_back(e);
+    } else if (key == "property") {
+      if (elements.empty())
+        throw fail("property before any element");
+      detail::PlyProperty p;
+      std::string type;
+      ls >> type;
+      if (type == "list") {
+        std::string count_type, item_type;
+        ls >> count_type >> item_type >> p.name;
+        bool f = false, s = false;
+        if (!detail::ply_type(count_type, p.count_size, f, s) || f ||
+            !detail::ply_type(item_type, p.size, p.is_float, p.is_signed))
+          throw fail("bad list property '" + line + "'");
+      } else {
+        ls >> p.name;
+        if (!detail::ply_type(type, p.size, p.is_float, p.is_signed))
+          throw fail("unknown property type '" + type + "'");
+      }
+      elements.back().properties.push_back(p);
+    }  // comment, obj_info: ignored
+  }
+  const bool ascii = format == "ascii";
+  const bool big = format == "binary_big_endian";
+  if (!ascii && !big && format != "binary_little_endian")
+    throw fail("unknown format '" + format + "'");
+  const bool swap = big != (std::endian::native == std::endian::big);
+  // A binary value of `size` bytes at `p`, as double.
+  const auto value = [&](const std::uint8_t* p, const detail::PlyProperty& prop, int size) {
+    std::uint8_t b[8];
+    for (int k = 0; k < size; ++k)
+      b[k] = p[swap ? size - 1 - k : k];
+    if (prop.is_float && size == 4 && prop.count_size == 0) {
+      float v;
+      std::memcpy(&v, b, 4);
+      return static_cast<double>(v);
+    }
+    if (prop.is_float && size == 8 && prop.count_size == 0) {
+      double v;
+      std::memcpy(&v, b, 8);
+      return v;
+    }
+    std::uint64_t u = 0;
+    for (int k = size - 1; k >= 0; --k)
+      u = (u << 8) | b[k];  // little-endian after the swap
+    return static_cast<double>(u);
+  };
+  std::vector<Eigen::Vector3f> points;
+  bool have_vertex = false;
+  std::istringstream text;
+  if (ascii)
+    text.str(std::string(file.begin() + static_cast<std::ptrdiff_t>(pos), file.end()));
+  for (const auto& e : elements) {
+    const bool vertex = e.name == "vertex";
+    int xyz[3] = {-1, -1, -1};
+    if (vertex) {
+      have_vertex = true;
+      for (std::size_t k = 0; k < e.properties.size(); ++k) {
+        for (int a = 0; a < 3; ++a) {
+          if (e.properties[k].name == std::string(1, static_cast<char>('x' + a)))
+            xyz[a] = static_cast<int>(k);
+        }
+      }
+      if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0)
+        throw fail("vertex has no x y z properties");
+      for (const int k : xyz) {
+        const auto& p = e.properties[static_cast<std::size_t>(k)];
+        if (!p.is_float || p.count_size != 0)
+          throw fail("vertex x y z must be float or double");
+      }
+      points.resize(e.count);
+    }
+    for (std::size_t i = 0; i < e.count; ++i) {
+      for (std::size_t k = 0; k < e.properties.size(); ++k) {
+        const auto& p = e.properties[k];
+        int axis = -1;
+        for (int a = 0; a < 3; ++a)
+          axis = vertex && xyz[a] == static_cast<int>(k) ? a : axis;
+        if (ascii) {
+          double v = 0.0;
+          std::size_t items = 1;
+          if (p.count_size > 0) {
+            if (!(text >> v))
+              throw fail("data ends early (element " + e.name + ")");
+            items = static_cast<std::size_t>(v);
+          }
+          for (std::size_t n = 0; n < items; ++n) {
+            if (!(text >> v))
+              throw fail("data ends early (element " + e.name + ")");
+          }
+          if (axis >= 0)
+            points[i][axis] = static_cast<float>(v);
+          continue;
+        }
+        std::size_t items = 1;
+        if (p.count_size > 0) {
+          if (pos + static_cast<std::size_t>(p.count_size) > file.size())
+            throw fail("data ends early (element " + e.name + ")");
+          detail::PlyProperty count_prop;
+          items = static_cast<std::size_t>(value(file.data() + pos, count_prop, p.count_size));
+          pos += static_cast<std::size_t>(p.count_size);
+        }
+        const std::size_t bytes = items * static_cast<std::size_t>(p.size);
+        if (bytes > file.size() - pos)
+          throw fail("data ends early (element " + e.name + ")");
+        if (axis >= 0)
+          points[i][axis] = static_cast<float>(value(file.data() + pos, p, p.size));
+        pos += bytes;
+      }
+    }
+  }
+  if (!have_vertex)
+    throw fail("no vertex element");
+  return points;
+}
+
+enum class PlyFormat { ascii, binary_little_endian, binary_big_endian };
+
+/// Writes points as a PLY of float x y z vertices.
+inline void write_ply(const std::string& path, const std::vector<Eigen::Vector3f>& points,
+                      PlyFormat format = PlyFormat::binary_little_endian) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out)
+    throw std::runtime_error(path + ": cannot write");
+  const char* names[] = {"ascii", "binary_little_endian", "binary_big_endian"};
+  out << "ply\nformat " << names[static_cast<int>(format)] << " 1.0\ncomment handpose\n"
+      << "element vertex " << points.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  out.precision(9);  // float round trip
+  const bool swap =
+      (format == PlyFormat::binary_big_endian) != (std::endian::native == std::endian::big);
+  for (const auto& p : points) {
+    if (format == PlyFormat::ascii) {
+      out << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+      continue;
+    }
+    for (int a = 0; a < 3; ++a) {
+      char b[4];
+      const float v = p[a];
+      std::memcpy(b, &v, 4);
+      if (swap) {
+        std::swap(b[0], b[3]);
+        std::swap(b[1], b[2]);
+      }
+      out.write(b, 4);
+    }
+  }
+  if (!out)
+    throw std::runtime_error(path + ": write failed");
+}
+
+}  // namespace handpose::io

@@ -1,0 +1,102 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+#pragma once
+// Pictures of a frame for people (examples only): the cloud seen from the camera, shaded by
+// depth, its clusters tinted, and matched templates drawn over it in green (the paper's
+// Fig. 6).
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "depth.hpp"
+
+namespace handpose::io {
+
+struct Canvas {
+  int width = 640;
+  int height = 480;
+  std::vector<std::uint8_t> rgb;  ///< row-major RGB
+  Canvas(int w, int h)
+      : width(w),
+        height(h),
+        rgb(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3, 20) {}
+
+  void dot(double u, double v, const std::array<std::uint8_t, 3>& c, int radius = 0) {
+    const int x0 = static_cast<int>(std::lround(u)), y0 = static_cast<int>(std::lround(v));
+    for (int y = y0 - radius; y <= y0 + radius; ++y) {
+      for (int x = x0 - radius; x <= x0 + radius; ++x) {
+        if (x < 0 || y < 0 || x >= width || y >= height)
+          continue;
+        auto* px = rgb.data() + (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+                                 static_cast<std::size_t>(x)) *
+                                    3;
+        px[0] = c[0];
+        px[1] = c[1];
+        px[2] = c[2];
+      }
+    }
+  }
+  /// Projects a camera-frame point [m] with the pinhole `k`; false when behind the camera.
+  bool project(const Eigen::Vector3d& p, const Intrinsics& k, double& u, double& v) const {
+    if (!(p.z() > 1e-6) || !p.allFinite())
+      return false;
+    u = k.cx + k.fx * p.x() / p.z();
+    v = k.cy + k.fy * p.y() / p.z();
+    return true;
+  }
+};
+
+/// A distinct tint per cluster id (0, 1, ...); noise and background stay grey.
+inline std::array<std::uint8_t, 3> cluster_tint(int id) {
+  static constexpr std::array<std::array<std::uint8_t, 3>, 6> tints = {{{90, 140, 230},
+                                                                        {230, 150, 60},
+                                                                        {200, 90, 200},
+                                                                        {90, 200, 210},
+                                                                        {220, 210, 80},
+                                                                        {230, 90, 90}}};
+  return tints[static_cast<std::size_t>(id) % tints.size()];
+}
+
+/// Draws the cloud (grey by depth between near and far), then the points of `indices` tinted
+/// by `labels` (one per index; < 0 left grey).
+template <class Points>
+void draw_cloud(Canvas& c, const Points& points, const Intrinsics& k,
+                std::span<const std::uint32_t> indices, std::span<const std::int32_t> labels,
+                double near = 0.4, double far = 4.0) {
+  for (const auto& q : points) {
+    const Eigen::Vector3d p = q.template cast<double>();
+    double u = 0, v = 0;
+    if (!c.project(p, k, u, v))
+      continue;
+    const double t = std::clamp((p.z() - near) / (far - near), 0.0, 1.0);
+    const auto g = static_cast<std::uint8_t>(200.0 - 150.0 * t);
+    c.dot(u, v, {g, g, g});
+  }
+  for (std::size_t i = 0; i < indices.size() && i < labels.size(); ++i) {
+    if (labels[i] < 0)
+      continue;
+    const Eigen::Vector3d p = points[indices[i]].template cast<double>();
+    double u = 0, v = 0;
+    if (c.project(p, k, u, v))
+      c.dot(u, v, cluster_tint(labels[i]));
+  }
+}
+
+/// Draws template points moved by T (model -> camera) in green.
+template <class Points>
+void draw_template(Canvas& c, const Points& model, const Eigen::Isometry3d& T, const Intrinsics& k,
+                   std::array<std::uint8_t, 3> colour = {60, 230, 80}) {
+  for (const auto& q : model) {
+    double u = 0, v = 0;
+    if (c.project(T * q.template cast<double>(), k, u, v))
+      c.dot(u, v, colour);
+  }
+}
+
+}  // namespace handpose::io

@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The whole pipeline on real sensor frames (../shared/data/real, see SOURCES.md), with the
+// built-in synthetic templates.
+#include <string>
+
+#include <handpose/matching.hpp>
+#include <handpose/synth.hpp>
+#include <io/depth.hpp>
+#include <support/catch.hpp>
+#include <support/data.hpp>
+
+namespace io = handpose::io;
+namespace ht = handpose::test;
+
+namespace {
+
+handpose::TemplateSet paper_gestures() {
+  handpose::TemplateSet set;
+  for (const auto& t : handpose::synth::make_templates().templates) {
+    if (t.name == "palm" || t.name == "gun" || t.name == "fist")
+      set.add(t);
+  }
+  return set;
+}
+
+}  // namespace
+
+TEST_CASE("the NYU Kinect frame of an open hand held before the body is a palm",
+          "[matching][real]") {
+  // No wall is in view (NYU clips its background at 2 m): with no plane to remove, the hand is
+  // the cluster nearest the camera among the large ones, not the larger body behind it.
+  io::DepthParams dp;
+  dp.encoding = io::DepthEncoding::nyu;
+  dp.intrinsics = {588.036865, 587.075073, 320.0, 240.0};
+  dp.max_depth = 2.0;
+  const auto cloud =
+      io::depth_to_cloud(io::read_png(ht::real_data("nyu_hand/depth_1_0000001.png")), dp);
+  handpose::EstimatorParams ep;
+  ep.planes.max_planes = 0;
+  ep.matcher.seed = 1;
+  ep.matcher.num_threads = 2;
+  handpose::HandPoseEstimator est(paper_gestures(), ep);
+  const auto& r = est.process(cloud.points);
+  const handpose::Track* hand = r.track("hand");
+  REQUIRE(hand != nullptr);
+  CHECK(hand->template_name == "palm");
+  // On the hand: the matched palm's centre lies at the hand's depth (731-820 mm), not on the
+  // body (1-1.3 m).
+  const Eigen::Vector3d c = hand->T_camera_model.translation();
+  CHECK(c.z() > 0.70);
+  CHECK(c.z() < 0.85);
+  CHECK(hand->rmse < 0.008);
+}
