@@ -244,3 +244,40 @@ TEST_CASE("a new search starts on the nearest large cluster, or on the largest w
   p.matcher.hand_cluster_share = 0.0;
   CHECK_THROWS_AS(HandPoseEstimator(only({"palm"}), p), std::invalid_argument);
 }
+
+TEST_CASE("thresholds grow with depth as the Kinect's noise does (a hand at 2.5 m)", "[matching]") {
+  // At 2.7 m the wall's depth steps are about 2 cm: with fixed 15 mm thresholds the wall
+  // leaves speckle behind and the hand falls apart along its own depth steps.
+  hs::SceneSpec spec;
+  spec.wall_distance = 2.7;
+  spec.T_camera_hand = hs::canonical_view(2.5);
+  const auto frame = hs::DepthCamera{}.render(hs::make_scene(spec), 2);
+  // The share of the hand's points (hand and forearm labels) in the largest cluster.
+  const auto hand_share = [&](const HandPoseEstimator& est) {
+    const auto& bg = est.background().remaining;
+    const auto& labels = est.clusters().labels;
+    std::size_t hand = 0, in_largest = 0;
+    for (std::size_t i = 0; i < frame.points.size(); ++i) {
+      const auto l = frame.labels[i];
+      hand += (l == hs::Label::hand || l == hs::Label::arm) && frame.points[i].allFinite() ? 1 : 0;
+    }
+    for (std::size_t k = 0; k < bg.size(); ++k) {
+      const auto l = frame.labels[bg[k]];
+      in_largest += labels[k] == 0 && (l == hs::Label::hand || l == hs::Label::arm) ? 1 : 0;
+    }
+    return static_cast<double>(in_largest) / static_cast<double>(hand);
+  };
+  EstimatorParams p = gesture_params();
+  HandPoseEstimator scaled(only({"palm", "fist"}), p);
+  REQUIRE(scaled.process(frame.points).track("hand") != nullptr);
+  CHECK(hand_share(scaled) > 0.9);
+
+  p.noise_reference_depth = 0.0;
+  HandPoseEstimator fixed(only({"palm", "fist"}), p);
+  (void)fixed.process(frame.points);
+  CHECK(hand_share(fixed) < 0.75);  // the hand in pieces
+  CHECK(fixed.background().remaining.size() > 5 * scaled.background().remaining.size());
+
+  p.noise_reference_depth = -1.0;
+  CHECK_THROWS_AS(HandPoseEstimator(only({"palm"}), p), std::invalid_argument);
+}

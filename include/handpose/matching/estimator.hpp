@@ -2,9 +2,12 @@
 // Copyright (c) 2026 the handpose authors
 #pragma once
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <span>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -19,22 +22,31 @@ namespace handpose {
 /// Parameters of HandPoseEstimator: the three stages of a frame.
 struct EstimatorParams {
   /// Background subtraction: the wall and the table. 15 mm holds the wall's Kinect noise and
-  /// depth steps at 2 m; a share of 2% keeps a table seen at a grazing angle; planes narrower
+  /// depth steps at 2 m; a share of 1% keeps a table seen at a grazing angle (at 2.5 m it holds
+  /// 1.5% of the frame); planes narrower
   /// than 40 cm are not background (an open hand close to the camera is a plane of thousands
   /// of points too).
   RemovePlanesParams planes{.ransac = {.distance_threshold = 0.015},
                             .max_planes = 2,
                             .min_inliers = 2000,
-                            .min_share = 0.02,
+                            .min_share = 0.01,
                             .min_extent = 0.4};
   /// What is left is clustered; 15 mm links a hand's points at 1.8 m (pixels 3 mm apart).
   DbscanParams clusters{.eps = 0.015, .min_points = 8};
   MatcherParams matcher{};
+  /// [m] A structured-light camera's depth noise and depth steps grow with the square of the
+  /// depth: frame by frame, the plane threshold and eps above are scaled by (z / this)^2 when
+  /// the frame's median depth z is beyond it (a wall at 2.7 m has steps of 2 cm, which a 15 mm
+  /// eps would cut a hand along). 0 = fixed thresholds.
+  double noise_reference_depth = 2.0;
 
   void validate() const {
     planes.validate();
     clusters.validate();
     matcher.validate();
+    if (!(noise_reference_depth >= 0.0) || !std::isfinite(noise_reference_depth)) {
+      throw std::invalid_argument("EstimatorParams: noise_reference_depth must be >= 0 and finite");
+    }
   }
 };
 
@@ -73,11 +85,16 @@ class HandPoseEstimator {
       return std::chrono::duration<double, std::milli>(b - a).count();
     };
     const auto t0 = clock::now();
-    background_ = remove_planes(cloud, p_.planes);
+    const double s = noise_scale(cloud);
+    RemovePlanesParams planes = p_.planes;
+    planes.ransac.distance_threshold *= s;
+    DbscanParams clusters = p_.clusters;
+    clusters.eps *= s;
+    background_ = remove_planes(cloud, planes);
     const auto t1 = clock::now();
     clusters_ = background_.remaining.empty()
                     ? Clustering{}
-                    : cluster_dbscan(cloud, background_.remaining, p_.clusters, workspace_);
+                    : cluster_dbscan(cloud, background_.remaining, clusters, workspace_);
     const auto t2 = clock::now();
     matcher_.update(cloud, background_.remaining, clusters_, result_);
     const auto t3 = clock::now();
@@ -86,7 +103,30 @@ class HandPoseEstimator {
   }
 
  private:
+  // max(1, (median depth / noise_reference_depth)^2) over at most 1,024 finite points taken at
+  // a fixed stride.
+  template <point_cloud Cloud>
+  double noise_scale(const Cloud& cloud) {
+    if (p_.noise_reference_depth <= 0.0)
+      return 1.0;
+    const std::size_t n = point_count(cloud);
+    const std::size_t stride = std::max<std::size_t>(1, n / 1024);
+    depths_.clear();
+    for (std::size_t i = 0; i < n; i += stride) {
+      const Eigen::Vector3d p = point3d(cloud, i);
+      if (is_finite_point(p))
+        depths_.push_back(p.z());
+    }
+    if (depths_.empty())
+      return 1.0;
+    const auto mid = depths_.begin() + static_cast<std::ptrdiff_t>(depths_.size() / 2);
+    std::nth_element(depths_.begin(), mid, depths_.end());
+    const double r = *mid / p_.noise_reference_depth;
+    return std::max(1.0, r * r);
+  }
+
   EstimatorParams p_;
+  std::vector<double> depths_;
   PoseMatcher matcher_;
   ClusterWorkspace workspace_;
   PlaneRemoval background_;

@@ -27,7 +27,7 @@ struct RemovePlanesParams {
   std::size_t min_inliers = 500;
   /// ... and at least this share of the finite input points ...
   double min_share = 0.05;
-  /// ... and its inliers span at least this much [m] across their minor in-plane axis (so a
+  /// ... and its inliers span at least this much [m] across their minor in-plane axis (5th to 95th percentile; so a
   /// long strip such as a forearm and flat hand does not count): a wall or a table, not an
   /// open hand close to the camera. 0 = any size.
   double min_extent = 0.0;
@@ -56,9 +56,9 @@ struct PlaneRemoval {
 
 namespace detail {
 
-/// How wide the inliers are [m]: their extent along the minor in-plane principal axis (so a
-/// long strip at any angle, such as a forearm with its flat hand, is narrow and a wall is
-/// wide). Over at most 8,192 inliers taken at a fixed stride: an estimate, slightly low.
+/// How wide the inliers are [m]: their extent (5th to 95th percentile) along the minor in-plane
+/// principal axis, so a long strip at any angle, such as a forearm with its flat hand, is
+/// narrow and a wall is wide. Over at most 8,192 inliers taken at a fixed stride.
 template <point_cloud Cloud>
 double plane_span(const Cloud& cloud, const PlaneFit& fit) {
   const std::size_t n = fit.inliers.size();
@@ -83,14 +83,20 @@ double plane_span(const Cloud& cloud, const PlaneFit& fit) {
   // The major axis is at angle atan2(2 c_uv, c_uu - c_vv) / 2; the minor one across it.
   const double major = 0.5 * std::atan2(2.0 * cov(0, 1), cov(0, 0) - cov(1, 1));
   const Eigen::Vector2d minor(-std::sin(major), std::cos(major));
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  // The 5th to 95th percentile along it: a few stray points that happen to lie on the plane
+  // (wall speckle on a hand's plane) do not make it wide.
+  std::vector<double> t;
+  t.reserve(count);
   for (std::size_t k = 0; k < n; k += stride) {
     const Eigen::Vector3d p = point3d(cloud, fit.inliers[k]);
-    const double t = minor.dot(Eigen::Vector2d(p.dot(u), p.dot(v)) - mean);
-    lo = std::min(lo, t);
-    hi = std::max(hi, t);
+    t.push_back(minor.dot(Eigen::Vector2d(p.dot(u), p.dot(v)) - mean));
   }
-  return hi - lo;
+  const auto lo = t.begin() + static_cast<std::ptrdiff_t>(t.size() / 20);
+  const auto hi = t.begin() + static_cast<std::ptrdiff_t>(t.size() - 1 - t.size() / 20);
+  std::nth_element(t.begin(), lo, t.end());
+  const double low = *lo;
+  std::nth_element(lo + 1, hi, t.end());  // everything from lo + 1 on is >= low
+  return *hi - low;
 }
 
 template <point_cloud Cloud>
