@@ -34,7 +34,33 @@ if(HANDPOSE_BUILD_TESTS)
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/nyu
                    -DCASE=nyu -DDATA=${HANDPOSE_REAL_DATA_DIR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect.cmake)
+  add_test(NAME track_kinect_pcl_kinect_pcd
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/pcd
+                   -DCASE=pcd -DDATA=${HANDPOSE_REAL_DATA_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect.cmake)
   add_test(NAME track_kinect_bad_arguments
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/bad
                    -DCASE=bad -P ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect.cmake)
+endif()
+
+# Short examples: segmentation of a file, the templates as PLY, ICP of two files.
+foreach(name segment_scene make_templates register_pair)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE handpose::handpose)
+  target_compile_options(${name} PRIVATE ${HANDPOSE_WARNINGS})
+endforeach()
+if(HANDPOSE_BUILD_TESTS)
+  set(_real ${HANDPOSE_REAL_DATA_DIR})
+  add_test(NAME example_segment_scene
+           COMMAND segment_scene ${_real}/pcl_test/milk_cartoon_all_small_clorox.pcd
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/milk_clusters.ply)
+  set_tests_properties(example_segment_scene PROPERTIES PASS_REGULAR_EXPRESSION "planes removed.*[0-9]+ clusters")
+  add_test(NAME example_make_templates
+           COMMAND make_templates ${CMAKE_CURRENT_BINARY_DIR}/templates)
+  set_tests_properties(example_make_templates PROPERTIES PASS_REGULAR_EXPRESSION "hand_bottle")
+  add_test(NAME example_register_pair
+           COMMAND register_pair ${_real}/3dmatch_redkitchen/cloud_bin_1.ply
+                   ${_real}/3dmatch_redkitchen/cloud_bin_0.ply
+                   --truth ${_real}/3dmatch_redkitchen/gt.log 0 1)
+  set_tests_properties(example_register_pair PROPERTIES PASS_REGULAR_EXPRESSION "icp: ok")
 endif()

@@ -51,6 +51,18 @@ elseif(CASE STREQUAL "nyu")
   expect_contains("${json}" "\"source\": \"depth_1_0000001.png\"")
   expect_contains("${json}" "\"role\": \"hand\", \"template\": \"palm\"")
   expect_contains("${out}" "hand templates chosen: palm 1")
+elseif(CASE STREQUAL "pcd")
+  # PCL's Kinect tabletop frame (a milk carton, no hand): the object templates find it.
+  execute_process(COMMAND ${EXE} --pcd ${DATA}/pcl_test/milk_cartoon_all_small_clorox.pcd
+                          --mode auto --json ${DIR}/pcd.jsonl --quiet
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "track_kinect failed (${rc}):\n${out}\n${err}")
+  endif()
+  file(READ ${DIR}/pcd.jsonl json)
+  expect_contains("${json}" "\"source\": \"milk_cartoon_all_small_clorox.pcd\"")
+  expect_contains("${json}" "\"role\": \"object\", \"template\": \"bottle\"")
+  expect_contains("${out}" "summary: 1 pcd file(s), 1 frames")
 elseif(CASE STREQUAL "bad")
   foreach(args "--bogus" "--ply;${DIR}/missing.ply" "--synthetic;nope" "--depth-encoding;rgb"
           "--frames;many" "--record;x.oni" "--ply;--quiet" "--synthetic;ball;--ply;${DIR}")

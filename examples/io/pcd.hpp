@@ -67,10 +67,9 @@ inline std::vector<std::uint8_t> lzf_decompress(const std::uint8_t* in, std::siz
   return out;
 }
 
-inline Pcd read_pcd(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw std::runtime_error(path + ": cannot open");
+/// Parses a PCD file held in memory; `path` names it in errors.
+inline Pcd parse_pcd(const std::string& bytes, const std::string& path = "pcd") {
+  std::istringstream in(bytes, std::ios::binary);
   Pcd pcd;
   std::vector<std::string> fields;
   std::vector<int> sizes, counts;
@@ -117,6 +116,11 @@ inline Pcd read_pcd(const std::string& path) {
       counts.size() != fields.size()) {
     throw std::runtime_error(path + ": FIELDS, SIZE, TYPE and COUNT disagree");
   }
+  for (std::size_t f = 0; f < fields.size(); ++f) {
+    if ((sizes[f] != 1 && sizes[f] != 2 && sizes[f] != 4 && sizes[f] != 8) || counts[f] < 1 ||
+        counts[f] > 4096)
+      throw std::runtime_error(path + ": bad SIZE or COUNT of field " + fields[f]);
+  }
   // Byte offset of each field in a record, and the column of each in an ASCII line.
   std::vector<std::size_t> offset(fields.size()), column(fields.size());
   std::size_t step = 0, columns = 0;
@@ -154,6 +158,16 @@ inline Pcd read_pcd(const std::string& path) {
     pcd.width = points;
     pcd.height = 1;
   }
+  // No allocation beyond what the file can hold (a hostile POINTS line).
+  const auto left = static_cast<std::size_t>(
+      bytes.size() - std::min<std::size_t>(bytes.size(), static_cast<std::size_t>(in.tellg())));
+  if (kind == "ascii" ? points > left / (2 * std::max<std::size_t>(columns, 1))
+                      : (kind == "binary" && step > 0 && points > left / step)) {
+    throw std::runtime_error(path + ": truncated data (POINTS " + std::to_string(points) +
+                             " is more than the file holds)");
+  }
+  if (step == 0 || points > (std::size_t{1} << 28))
+    throw std::runtime_error(path + ": bad POINTS or field sizes");
   pcd.points.resize(points);
   if (kind == "ascii") {
     std::vector<std::string> tok(columns);
@@ -189,6 +203,9 @@ inline Pcd read_pcd(const std::string& path) {
       std::memcpy(&unpacked, raw.data() + 4, 4);
       if (raw.size() < 8 + static_cast<std::size_t>(packed))
         throw std::runtime_error(path + ": truncated compressed data");
+      // LZF expands at most about 132-fold; the header must agree with POINTS and SIZE.
+      if (unpacked != points * step || unpacked > 133.0 * packed + 64.0)
+        throw std::runtime_error(path + ": compressed sizes do not fit the header");
       data = lzf_decompress(raw.data() + 8, packed, unpacked);
       if (data.size() < points * step)
         throw std::runtime_error(path + ": compressed data too short");
@@ -205,6 +222,15 @@ inline Pcd read_pcd(const std::string& path) {
     throw std::runtime_error(path + ": unknown DATA kind '" + kind + "'");
   }
   return pcd;
+}
+
+/// Reads a PCD file.
+inline Pcd read_pcd(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw std::runtime_error(path + ": cannot open");
+  return parse_pcd(
+      std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()), path);
 }
 
 }  // namespace handpose::io

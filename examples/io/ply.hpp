@@ -6,11 +6,13 @@
 // vertex properties and skips every other element (faces, lists, ...). Writes x y z clouds.
 // Malformed input throws std::runtime_error naming the file and what is wrong.
 
+#include <array>
 #include <bit>
 #include <utility>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -61,9 +63,9 @@ inline bool ply_type(const std::string& t, int& size, bool& is_float, bool& is_s
 
 }  // namespace detail
 
-/// Reads the vertices of a PLY file as points [file units, metres for depth data].
-inline std::vector<Eigen::Vector3f> read_ply(const std::string& path) {
-  const std::vector<std::uint8_t> file = detail::read_file(path);
+/// Parses the vertices of a PLY file held in memory; `path` names it in errors.
+inline std::vector<Eigen::Vector3f> parse_ply(std::span<const std::uint8_t> file,
+                                              const std::string& path = "ply") {
   const auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
   // Header: lines up to "end_header".
   std::size_t pos = 0;
@@ -167,6 +169,12 @@ inline std::vector<Eigen::Vector3f> read_ply(const std::string& path) {
         if (!p.is_float || p.count_size != 0)
           throw fail("vertex x y z must be float or double");
       }
+      // Every vertex takes at least this many bytes: no allocation beyond what the file holds.
+      std::size_t least = 0;
+      for (const auto& p : e.properties)
+        least += ascii ? 2 : static_cast<std::size_t>(p.count_size > 0 ? p.count_size : p.size);
+      if (least > 0 && e.count > (file.size() - std::min(pos, file.size())) / least)
+        throw fail("vertex count " + std::to_string(e.count) + " is more than the file holds");
       points.resize(e.count);
     }
     for (std::size_t i = 0; i < e.count; ++i) {
@@ -213,6 +221,12 @@ inline std::vector<Eigen::Vector3f> read_ply(const std::string& path) {
   return points;
 }
 
+/// Reads the vertices of a PLY file as points [file units, metres for depth data].
+inline std::vector<Eigen::Vector3f> read_ply(const std::string& path) {
+  const std::vector<std::uint8_t> file = detail::read_file(path);
+  return parse_ply(file, path);
+}
+
 enum class PlyFormat { ascii, binary_little_endian, binary_big_endian };
 
 /// Writes points as a PLY of float x y z vertices.
@@ -243,6 +257,26 @@ inline void write_ply(const std::string& path, const std::vector<Eigen::Vector3f
       }
       out.write(b, 4);
     }
+  }
+  if (!out)
+    throw std::runtime_error(path + ": write failed");
+}
+
+/// Writes points with per-point 8-bit RGB colours as an ASCII PLY (for looking at).
+inline void write_ply_colored(const std::string& path, const std::vector<Eigen::Vector3f>& points,
+                              const std::vector<std::array<std::uint8_t, 3>>& colours) {
+  if (colours.size() != points.size())
+    throw std::invalid_argument("write_ply_colored: one colour per point");
+  std::ofstream out(path);
+  if (!out)
+    throw std::runtime_error(path + ": cannot write");
+  out.precision(9);
+  out << "ply\nformat ascii 1.0\nelement vertex " << points.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
+         "property uchar green\nproperty uchar blue\nend_header\n";
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    out << points[i].x() << ' ' << points[i].y() << ' ' << points[i].z() << ' '
+        << int{colours[i][0]} << ' ' << int{colours[i][1]} << ' ' << int{colours[i][2]} << '\n';
   }
   if (!out)
     throw std::runtime_error(path + ": write failed");

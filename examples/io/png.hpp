@@ -52,8 +52,10 @@ class Inflater {
  public:
   Inflater(std::span<const std::uint8_t> in, std::string name) : in_(in), name_(std::move(name)) {}
 
-  std::vector<std::uint8_t> run(std::size_t expected) {
-    out_.reserve(expected);
+  /// Inflates the whole stream; more output than `limit` bytes is an error (a bomb).
+  std::vector<std::uint8_t> run(std::size_t limit) {
+    limit_ = limit;
+    out_.reserve(std::min<std::size_t>(limit, in_.size() * 4 + 1024));
     if (in_.size() < 6)
       fail("zlib stream too short");
     const unsigned cmf = in_[0], flg = in_[1];
@@ -130,6 +132,8 @@ class Inflater {
       fail("stored block length check failed");
     if (pos_ + len > in_.size())
       fail("stored block truncated");
+    if (out_.size() + len > limit_)
+      fail("image data longer than its header says");
     out_.insert(out_.end(), in_.begin() + static_cast<std::ptrdiff_t>(pos_),
                 in_.begin() + static_cast<std::ptrdiff_t>(pos_ + len));
     pos_ += len;
@@ -186,6 +190,8 @@ class Inflater {
     for (;;) {
       const int sym = decode(lit);
       if (sym < 256) {
+        if (out_.size() >= limit_)
+          fail("image data longer than its header says");
         out_.push_back(static_cast<std::uint8_t>(sym));
       } else if (sym == 256) {
         return;
@@ -200,6 +206,8 @@ class Inflater {
         const std::size_t back = dist_base[d] + bits(dist_extra[d]);
         if (back > out_.size())
           fail("distance before the start of the data");
+        if (out_.size() + len > limit_)
+          fail("image data longer than its header says");
         const std::size_t from = out_.size() - back;
         for (std::size_t k = 0; k < len; ++k)
           out_.push_back(out_[from + k]);  // may overlap what it writes
@@ -261,6 +269,7 @@ class Inflater {
   std::uint32_t bit_buf_ = 0;
   int bit_count_ = 0;
   std::vector<std::uint8_t> out_;
+  std::size_t limit_ = 0;
 };
 
 inline std::uint32_t crc32(std::span<const std::uint8_t> data) {
@@ -321,8 +330,10 @@ inline Image decode_png(std::span<const std::uint8_t> file, const std::string& n
         fail("unknown compression or filter method");
       if (body[12] != 0)
         fail("interlaced PNGs are not supported");
-      if (img.width <= 0 || img.height <= 0 || img.width > 1 << 16 || img.height > 1 << 16)
-        fail("bad image size");
+      // At most 2^26 pixels (8192 x 8192): a depth image, not a hostile header's gigabytes.
+      if (img.width <= 0 || img.height <= 0 || img.width > 1 << 16 || img.height > 1 << 16 ||
+          static_cast<std::int64_t>(img.width) * img.height > std::int64_t{1} << 26)
+        fail("bad or too large image size");
     } else if (t == "IDAT") {
       idat.insert(idat.end(), body.begin(), body.end());
     } else if (t == "IEND") {

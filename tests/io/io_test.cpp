@@ -226,7 +226,18 @@ TEST_CASE("PLY: broken files give one clear error naming the file", "[io][edge]"
       "property float x\nproperty float y\nproperty float z\nend_header\n";
   fails_with("PLY?\n", "not a PLY");
   fails_with("ply\nformat ascii 1.0\nelement vertex 1\n", "end_header");
-  fails_with(head + std::string(12, '\0'), "ends early");
+  fails_with(head + std::string(12, '\0'), "more than the file holds");
+  fails_with(
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\nproperty list uchar int idx\n"
+      "end_header\n" +
+          std::string(12, '\0') + std::string("\x03\x00\x00\x00\x00", 5),
+      "ends early");  // the face's list is cut
+  fails_with(
+      "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n" +
+          std::string(24, '\0'),
+      "more than the file holds");  // no 48 GB allocation
   fails_with(
       "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
       "end_header\n1 2\n",
@@ -240,6 +251,10 @@ TEST_CASE("PLY: broken files give one clear error naming the file", "[io][edge]"
   fails_with(
       "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
       "property float z\nend_header\n1 2\n",
+      "more than the file holds");
+  fails_with(
+      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n1 2 3 4\n          \n",
       "ends early");
 }
 
@@ -260,6 +275,16 @@ TEST_CASE("PCD: broken files give one clear error naming the file", "[io][edge]"
   fails_with("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA zip\n",
              "unknown DATA");
   CHECK_THROWS_WITH(io::read_pcd(temp_path("none.pcd")), Contains("cannot open"));
+  fails_with(
+      "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 3000000000\n"
+      "DATA binary\n123456789012",
+      "more than the file holds");
+  fails_with("FIELDS x y z\nSIZE 4 4 3\nTYPE F F F\nPOINTS 1\nDATA binary\n123456789012",
+             "bad SIZE");
+  fails_with(std::string("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 100\n"
+                         "DATA binary_compressed\n") +
+                 std::string("\x04\x00\x00\x00\xb0\x04\x00\x00\x00\x00\x00\x00", 12),
+             "compressed sizes");
   // An organised cloud keeps its layout and its holes.
   write_text(path,
              "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 2\nPOINTS 4\nDATA ascii\n"
@@ -270,4 +295,18 @@ TEST_CASE("PCD: broken files give one clear error naming the file", "[io][edge]"
   REQUIRE(pcd.points.size() == 4);
   CHECK_FALSE(pcd.points[1].allFinite());
   CHECK(pcd.points[3] == Eigen::Vector3f(7, 8, 9));
+}
+
+TEST_CASE("PCD: PCL's Kinect frame keeps its 640 x 480 layout", "[io][real]") {
+  const auto pcd = io::read_pcd(ht::real_data("pcl_test/milk_cartoon_all_small_clorox.pcd"));
+  CHECK(pcd.width == 640);
+  CHECK(pcd.height == 480);
+  REQUIRE(pcd.points.size() == 307200);
+  const auto finite = static_cast<std::size_t>(std::count_if(
+      pcd.points.begin(), pcd.points.end(), [](const auto& p) { return p.allFinite(); }));
+  CHECK(finite > 200000);  // a Kinect frame with holes
+  CHECK(finite < pcd.points.size());
+  const auto milk = io::read_pcd(ht::real_data("pcl_test/milk.pcd"));
+  CHECK(milk.height == 1);
+  CHECK(milk.width == milk.points.size());
 }

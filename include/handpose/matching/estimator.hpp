@@ -22,14 +22,13 @@ namespace handpose {
 /// Parameters of HandPoseEstimator: the three stages of a frame.
 struct EstimatorParams {
   /// Background subtraction: the wall and the table. 15 mm holds the wall's Kinect noise and
-  /// depth steps at 2 m; a share of 1% keeps a table seen at a grazing angle (at 2.5 m it holds
-  /// 1.5% of the frame); planes narrower
+  /// depth steps at 2 m; a share of 2% keeps a table seen at a grazing angle; planes narrower
   /// than 40 cm are not background (an open hand close to the camera is a plane of thousands
   /// of points too).
   RemovePlanesParams planes{.ransac = {.distance_threshold = 0.015},
                             .max_planes = 2,
                             .min_inliers = 2000,
-                            .min_share = 0.01,
+                            .min_share = 0.02,
                             .min_extent = 0.4};
   /// What is left is clustered; 15 mm links a hand's points at 1.8 m (pixels 3 mm apart).
   DbscanParams clusters{.eps = 0.015, .min_points = 8};

@@ -1,0 +1,21 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// libFuzzer target: the PCD loader on arbitrary bytes must either return or throw
+// std::exception: no crash, hang or huge allocation (.ci/run runs it briefly).
+#include <cstddef>
+#include <cstdint>
+#include <exception>
+#include <span>
+#include <string>
+
+#include <io/pcd.hpp>
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  try {
+    const auto pcd =
+        handpose::io::parse_pcd(std::string(reinterpret_cast<const char*>(data), size), "fuzz");
+    (void)pcd;
+  } catch (const std::exception&) {
+    // a clear error is the right answer to a broken file
+  }
+  return 0;
+}
