@@ -65,7 +65,8 @@ elseif(CASE STREQUAL "pcd")
   expect_contains("${out}" "summary: 1 pcd file(s), 1 frames")
 elseif(CASE STREQUAL "bad")
   foreach(args "--bogus" "--ply;${DIR}/missing.ply" "--synthetic;nope" "--depth-encoding;rgb"
-          "--frames;many" "--record;x.oni" "--ply;--quiet" "--synthetic;ball;--ply;${DIR}")
+          "--frames;many" "--record;x.oni" "--ply;--quiet" "--synthetic;ball;--ply;${DIR}"
+          "--oni;${DIR}/missing.oni")
     execute_process(COMMAND ${EXE} ${args} RESULT_VARIABLE rc OUTPUT_VARIABLE out
                     ERROR_VARIABLE err)
     if(rc EQUAL 0)

@@ -317,6 +317,21 @@ class FileSource : public Source {
 };
 
 #if HANDPOSE_HAVE_OPENNI2
+// OpenNI2's last error on one line (it comes with tabs and newlines).
+std::string oni_error() {
+  std::string out;
+  for (const char* c = openni::OpenNI::getExtendedError(); *c != '\0'; ++c) {
+    const bool space = *c == '\n' || *c == '\t' || *c == '\r' || *c == ' ';
+    if (!space)
+      out += *c;
+    else if (!out.empty() && out.back() != ' ')
+      out += ' ';
+  }
+  while (!out.empty() && out.back() == ' ')
+    out.pop_back();
+  return out;
+}
+
 // OpenNI2: a live device or a .oni file, depth in millimetres, 0 = no depth.
 class OpenNiSource : public Source {
  public:
@@ -324,7 +339,7 @@ class OpenNiSource : public Source {
   static std::unique_ptr<OpenNiSource> open(const std::string& uri, bool file,
                                             const std::string& record, std::string& why) {
     if (openni::OpenNI::initialize() != openni::STATUS_OK) {
-      why = std::string("OpenNI2 did not start: ") + openni::OpenNI::getExtendedError();
+      why = std::string("OpenNI2 did not start: ") + oni_error();
       return nullptr;
     }
     auto s = std::unique_ptr<OpenNiSource>(new OpenNiSource());
@@ -343,12 +358,12 @@ class OpenNiSource : public Source {
     const char* target = uri.empty() ? openni::ANY_DEVICE : uri.c_str();
     if (s->device_.open(target) != openni::STATUS_OK) {
       why = (file ? uri + ": cannot play this recording (" : "cannot open the depth sensor (") +
-            openni::OpenNI::getExtendedError() + ")";
+            oni_error() + ")";
       return nullptr;
     }
     if (s->depth_.create(s->device_, openni::SENSOR_DEPTH) != openni::STATUS_OK ||
         s->depth_.start() != openni::STATUS_OK) {
-      why = std::string("no depth stream: ") + openni::OpenNI::getExtendedError();
+      why = std::string("no depth stream: ") + oni_error();
       return nullptr;
     }
     if (file) {
@@ -367,7 +382,7 @@ class OpenNiSource : public Source {
       if (s->recorder_.create(record.c_str()) != openni::STATUS_OK ||
           s->recorder_.attach(s->depth_) != openni::STATUS_OK ||
           s->recorder_.start() != openni::STATUS_OK) {
-        why = record + ": cannot record (" + openni::OpenNI::getExtendedError() + ")";
+        why = record + ": cannot record (" + oni_error() + ")";
         return nullptr;
       }
     }
