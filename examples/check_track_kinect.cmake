@@ -9,13 +9,19 @@ function(expect_contains text what)
   endif()
 endfunction()
 
+# Runs track_kinect with the given arguments; it must succeed. Sets `out` and `err` in the caller.
+function(run_ok)
+  execute_process(COMMAND ${EXE} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE o ERROR_VARIABLE e)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "track_kinect ${ARGN} failed (${rc}):\n${o}\n${e}")
+  endif()
+  set(out "${o}" PARENT_SCOPE)
+  set(err "${e}" PARENT_SCOPE)
+endfunction()
+
 if(CASE STREQUAL "synthetic")
   # No sensor on CI: the default source falls back to the synthetic ball scene.
-  execute_process(COMMAND ${EXE} --frames 12 --json ${DIR}/out.jsonl --report ${DIR}/report
-                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "track_kinect failed (${rc}):\n${out}\n${err}")
-  endif()
+  run_ok(--frames 12 --json ${DIR}/out.jsonl --report ${DIR}/report)
   expect_contains("${err}" "synthetic 'ball'")
   expect_contains("${out}" "summary: synthetic 'ball'")
   expect_contains("${out}" "object identified on the first frame")
@@ -40,25 +46,17 @@ if(CASE STREQUAL "synthetic")
   expect_contains("${html}" "rmse.svg")
 elseif(CASE STREQUAL "nyu")
   # The NYU hand frame as a depth image: an open palm.
-  execute_process(COMMAND ${EXE} --depth-png ${DATA}/nyu_hand/depth_1_0000001.png
-                          --depth-encoding nyu --intrinsics 588.036865,587.075073,320,240
-                          --max-depth 2.0 --no-planes --json ${DIR}/nyu.jsonl --quiet
-                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "track_kinect failed (${rc}):\n${out}\n${err}")
-  endif()
+  run_ok(--depth-png ${DATA}/nyu_hand/depth_1_0000001.png --depth-encoding nyu
+         --intrinsics 588.036865,587.075073,320,240 --max-depth 2.0 --no-planes
+         --json ${DIR}/nyu.jsonl --quiet)
   file(READ ${DIR}/nyu.jsonl json)
   expect_contains("${json}" "\"source\": \"depth_1_0000001.png\"")
   expect_contains("${json}" "\"role\": \"hand\", \"template\": \"palm\"")
   expect_contains("${out}" "hand templates chosen: palm 1")
 elseif(CASE STREQUAL "pcd")
   # PCL's Kinect tabletop frame (a milk carton, no hand): the object templates find it.
-  execute_process(COMMAND ${EXE} --pcd ${DATA}/pcl_test/milk_cartoon_all_small_clorox.pcd
-                          --mode auto --json ${DIR}/pcd.jsonl --quiet
-                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "track_kinect failed (${rc}):\n${out}\n${err}")
-  endif()
+  run_ok(--pcd ${DATA}/pcl_test/milk_cartoon_all_small_clorox.pcd --mode auto
+         --json ${DIR}/pcd.jsonl --quiet)
   file(READ ${DIR}/pcd.jsonl json)
   expect_contains("${json}" "\"source\": \"milk_cartoon_all_small_clorox.pcd\"")
   expect_contains("${json}" "\"role\": \"object\", \"template\": \"bottle\"")

@@ -264,7 +264,7 @@ class SyntheticSource : public Source {
 
 class FileSource : public Source {
  public:
-  FileSource(const Options& o) : kind_(o.source), depth_(o.depth) {
+  explicit FileSource(const Options& o) : kind_(o.source), depth_(o.depth) {
     const std::string ext = kind_ == "depth-png" ? ".png" : "." + kind_;
     for (const auto& p : o.paths) {
       if (fs::is_directory(p)) {
