@@ -82,11 +82,11 @@ class NnGrid {
     (void)wide;
 #endif
     const std::size_t n = ids.size();
+    // `pad` far sentinels at the ends keep the wide scans in bounds; they never win.
+    constexpr float far = 3.0e18f;
     start_.clear();
-    xs_.clear();
-    ys_.clear();
-    zs_.clear();
-    ids_.clear();
+    by_block_.clear();
+    by_cell_.clear();
     cells_ = {0, 0, 0};
     corners_ = {0, 0, 0};
     if (n == 0)
@@ -150,6 +150,19 @@ class NnGrid {
     fill_.assign(cell_start.begin(), cell_start.end() - 1);
     for (std::size_t i = 0; i < n; ++i)
       sorted[fill_[key[i]]++] = local[i];
+    // The points in cell order, kept for the few queries the nearest corner's block cannot
+    // answer: a row of cells along x is one run.
+    by_cell_.xs.assign(n + pad, far);
+    by_cell_.ys.assign(n + pad, far);
+    by_cell_.zs.assign(n + pad, far);
+    by_cell_.ids.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Point& pt = sorted[static_cast<std::ptrdiff_t>(k)];
+      by_cell_.xs[k] = pt.x;
+      by_cell_.ys[k] = pt.y;
+      by_cell_.zs[k] = pt.z;
+      by_cell_.ids[k] = pt.id;
+    }
     // 2. Every corner's block: the cells (x-1..x, y-1..y, z-1..z). Cells x-1 and x of one
     //    (y, z) row are contiguous in the sorted order, so a block is 4 runs, copied in corner
     //    order (sequential writes).
@@ -186,32 +199,28 @@ class NnGrid {
       total += b - a;
       start_[corner + 1] = total;
     });
-    // `pad` far sentinels at the end keep the eight-wide scan in bounds; they never win.
-    constexpr float far = 3.0e18f;
-    xs_.assign(total + pad, far);
-    ys_.assign(total + pad, far);
-    zs_.assign(total + pad, far);
-    ids_.assign(total, 0);
+    by_block_.xs.assign(total + pad, far);
+    by_block_.ys.assign(total + pad, far);
+    by_block_.zs.assign(total + pad, far);
+    by_block_.ids.assign(total, 0);
     std::uint32_t slot = 0;
     for_each_run([&](std::size_t, std::uint32_t a, std::uint32_t b) {
       for (std::uint32_t k = a; k < b; ++k, ++slot) {  // runs are short: no memcpy calls
-        const Point& pt = sorted[k];
-        xs_[slot] = pt.x;
-        ys_[slot] = pt.y;
-        zs_[slot] = pt.z;
-        ids_[slot] = pt.id;
+        by_block_.xs[slot] = by_cell_.xs[k];
+        by_block_.ys[slot] = by_cell_.ys[k];
+        by_block_.zs[slot] = by_cell_.zs[k];
+        by_block_.ids[slot] = by_cell_.ids[k];
       }
     });
   }
 
   [[nodiscard]] bool empty() const noexcept {
-    return ids_.empty();
+    return by_block_.ids.empty();
   }
   /// Bytes this grid holds (its storage and build scratch).
   [[nodiscard]] std::size_t capacity_bytes() const noexcept {
-    return (xs_.capacity() + ys_.capacity() + zs_.capacity()) * sizeof(float) +
-           (start_.capacity() + ids_.capacity() + key_.capacity() + cell_start_.capacity() +
-            fill_.capacity()) *
+    return by_block_.capacity_bytes() + by_cell_.capacity_bytes() +
+           (start_.capacity() + key_.capacity() + cell_start_.capacity() + fill_.capacity()) *
                sizeof(std::uint32_t) +
            points_.capacity() * sizeof(Point) + occupied_.capacity();
   }
@@ -235,7 +244,7 @@ class NnGrid {
   /// kd-tree index exists anyway, larger when asking it would mean building it.
   Outcome nearest_within(const Query& q, float& best_d2, Point& best,
                          int seed_ring = max_seed_ring) const {
-    if (ids_.empty())
+    if (by_block_.ids.empty())
       return Outcome::found;
     // The nearest corner and how far the query sits from it (<= c/2 inside the grid).
     const int kx = floor_int(q.x * inv_cell_ + 0.5f);
@@ -251,8 +260,12 @@ class NnGrid {
                                   std::abs(q.z - static_cast<float>(kz) * cell_)});
       const float reach = cell_ - off;  // the block holds every point within `reach` of q
       const std::size_t c = corner_index(kx, ky, kz);
-      scan(q, start_[c], start_[c + 1], best_d2, best);
+      scan<2>(by_block_, q, start_[c], start_[c + 1], best_d2, best);
       if (best_d2 <= reach * reach)
+        return Outcome::found;
+      // Just beyond the block's reach (the usual miss): the rows of cells the ball around
+      // the best so far touches, leaving out the block's own cells.
+      if (scan_cells(q, best_d2, best, kx, ky, kz))
         return Outcome::found;
     }
     // A wider bound: the blocks of even corners tile space (corner 2b covers cells 2b-1, 2b).
@@ -323,11 +336,15 @@ class NnGrid {
   }
 
   // Cells are this many typical spacings wide; a wide query may visit this many blocks.
-  static constexpr double cells_per_spacing = 3.0;
+  // (Larger cells scan more points per query but leave fewer queries to the rows of cells:
+  // on the benchmark surface 3.0 -> 4.5 took ICP from 3.6x to 4.1x the plain loop.)
+  static constexpr double cells_per_spacing = 4.5;
   // A bound within max_ring blocks (and 2 seed_ring) is searched directly; otherwise the search
   // grows a cube up to seed_ring blocks; beyond that the kd-tree answers.
   static constexpr int max_seed_ring = 4;
   static constexpr int max_ring = 4;
+  // A ball spanning at most this many cells along every axis is searched by rows of cells.
+  static constexpr int max_cell_span = 4;
 #if defined(__AVX2__)
   static constexpr int simd_lanes = 8;
 #else
@@ -365,10 +382,89 @@ class NnGrid {
             continue;
           const std::size_t c = corner_index(2 * bx, 2 * by, 2 * bz);
           if (start_[c] != start_[c + 1])
-            scan(q, start_[c], start_[c + 1], best_d2, best);
+            scan<2>(by_block_, q, start_[c], start_[c + 1], best_d2, best);
         }
       }
     }
+  }
+
+  // Scans, row by row, the cells within sqrt(best_d2) of q except those of corner (kx, ky,
+  // kz)'s block (already scanned). False, having scanned nothing, when the ball spans more
+  // than max_cell_span cells along an axis: the block search is cheaper then.
+  bool scan_cells(const Query& q, float& best_d2, Point& best, int kx, int ky, int kz) const {
+    const float r = std::sqrt(best_d2);
+    const int x0 = std::max(floor_int((q.x - r) * inv_cell_), 0);
+    const int x1 = std::min(floor_int((q.x + r) * inv_cell_), cells_[0] - 1);
+    const int y0 = std::max(floor_int((q.y - r) * inv_cell_), 0);
+    const int y1 = std::min(floor_int((q.y + r) * inv_cell_), cells_[1] - 1);
+    const int z0 = std::max(floor_int((q.z - r) * inv_cell_), 0);
+    const int z1 = std::min(floor_int((q.z + r) * inv_cell_), cells_[2] - 1);
+    if (!(r < 1e30f) || x1 - x0 >= max_cell_span || y1 - y0 >= max_cell_span ||
+        z1 - z0 >= max_cell_span) {
+      return false;
+    }
+    std::array<float, max_cell_span> gx{};
+    std::array<float, max_cell_span> gy{};
+    for (int x = x0; x <= x1; ++x) {
+      const float g = cell_gap(q.x, x, 0);
+      gx[static_cast<std::size_t>(x - x0)] = g * g;
+    }
+    for (int y = y0; y <= y1; ++y) {
+      const float g = cell_gap(q.y, y, 1);
+      gy[static_cast<std::size_t>(y - y0)] = g * g;
+    }
+    const auto sx = static_cast<std::size_t>(cells_[0]);
+    const auto sy = static_cast<std::size_t>(cells_[1]);
+    for (int z = z0; z <= z1; ++z) {
+      const float gz = cell_gap(q.z, z, 2);
+      const float dz2 = gz * gz;
+      if (dz2 >= best_d2)
+        continue;
+      const bool block_z = z >= kz - 1 && z <= kz;
+      for (int y = y0; y <= y1; ++y) {
+        const float dyz = dz2 + gy[static_cast<std::size_t>(y - y0)];
+        if (dyz >= best_d2)
+          continue;
+        // The row's cells the ball still reaches, leaving out the block's (kx-1, kx).
+        const bool block_row = block_z && y >= ky - 1 && y <= ky;
+        const std::size_t row =
+            (static_cast<std::size_t>(z) * sy + static_cast<std::size_t>(y)) * sx;
+        int a = x0;
+        while (a <= x1 && dyz + gx[static_cast<std::size_t>(a - x0)] >= best_d2)
+          ++a;
+        int b = x1;
+        while (b >= a && dyz + gx[static_cast<std::size_t>(b - x0)] >= best_d2)
+          --b;
+        if (a > b)
+          continue;
+        const auto run = [&](int from, int to) {
+          const std::uint32_t first = cell_start_[row + static_cast<std::size_t>(from)];
+          const std::uint32_t last = cell_start_[row + static_cast<std::size_t>(to) + 1];
+          if (first != last)
+            scan<1>(by_cell_, q, first, last, best_d2, best);
+        };
+        if (!block_row) {
+          run(a, b);
+        } else {
+          if (a <= kx - 2)
+            run(a, std::min(b, kx - 2));
+          if (b >= kx + 1)
+            run(std::max(a, kx + 1), b);
+        }
+      }
+    }
+    return true;
+  }
+  // Distance along an axis from v to cell i (the outer cells reach on past the grid: points
+  // are clamped into them).
+  [[nodiscard]] float cell_gap(float v, int i, int axis) const {
+    const float lo = static_cast<float>(i) * cell_;
+    const float hi = lo + cell_;
+    if (v < lo && i > 0)
+      return lo - v;
+    if (v > hi && i < cells_[static_cast<std::size_t>(axis)] - 1)
+      return v - hi;
+    return 0.0f;
   }
 
   // floor without a libm call (std::floor is one on baseline x86-64, which lacks SSE4.1);
@@ -404,33 +500,52 @@ class NnGrid {
     return v < lo ? lo - v : (v > hi ? v - hi : 0.0f);
   }
 
-  // Scans slots [first, last) `2 W` at a time (W lanes, two accumulators). Reading past `last`
-  // into the next block is harmless: those are real points, and a real point can only be a
-  // correct, closer candidate; the arrays end with `pad` far sentinels. The index is looked for
-  // only at the end, from the lane minima; ties go to the lowest slot.
-  void scan(const Query& q, std::uint32_t first, std::uint32_t last, float& best_d2,
+  // Points by slot, structure of arrays, ending in `pad` far sentinels.
+  struct Slots {
+    std::vector<float> xs, ys, zs;
+    std::vector<std::uint32_t> ids;  // cloud index
+    void clear() {
+      xs.clear();
+      ys.clear();
+      zs.clear();
+      ids.clear();
+    }
+    [[nodiscard]] std::size_t capacity_bytes() const noexcept {
+      return (xs.capacity() + ys.capacity() + zs.capacity()) * sizeof(float) +
+             ids.capacity() * sizeof(std::uint32_t);
+    }
+  };
+
+  // Scans slots [first, last) of `s` `A W` at a time (W lanes, A accumulators: two for the
+  // long block runs, one for the short cell runs). Reading past `last` is harmless: those are
+  // real points, and a real point can only be a correct, closer candidate; the arrays end with
+  // `pad` far sentinels. The index is looked for only at the end, from the lane minima; ties go
+  // to the lowest slot.
+  template <int A>
+  void scan(const Slots& s, const Query& q, std::uint32_t first, std::uint32_t last, float& best_d2,
             Point& best) const {
 #if HANDPOSE_NN_GRID_DISPATCH
     if (wide_) {
-      scan_avx2(q, first, last, best_d2, best);
+      scan_avx2<A>(s, q, first, last, best_d2, best);
       return;
     }
 #endif
-    scan_lanes<simd_lanes>(q, first, last, best_d2, best);
+    scan_lanes<simd_lanes, A>(s, q, first, last, best_d2, best);
   }
 
 #if HANDPOSE_NN_GRID_DISPATCH
   // The same scan compiled for AVX2 (8 lanes), chosen at run time when the CPU has it: the
   // library itself is built for the baseline ISA.
-  __attribute__((target("avx2"), noinline)) void scan_avx2(const Query& q, std::uint32_t first,
-                                                           std::uint32_t last, float& best_d2,
-                                                           Point& best) const {
-    scan_lanes<8>(q, first, last, best_d2, best);
+  template <int A>
+  __attribute__((target("avx2"), noinline)) void scan_avx2(const Slots& s, const Query& q,
+                                                           std::uint32_t first, std::uint32_t last,
+                                                           float& best_d2, Point& best) const {
+    scan_lanes<8, A>(s, q, first, last, best_d2, best);
   }
 #endif
 
-  template <int W>
-  [[gnu::always_inline]] inline void scan_lanes(const Query& q, std::uint32_t first,
+  template <int W, int A>
+  [[gnu::always_inline]] inline void scan_lanes(const Slots& s, const Query& q, std::uint32_t first,
                                                 std::uint32_t last, float& best_d2,
                                                 Point& best) const {
     using vf = typename NnGridLanes<W>::f;
@@ -441,17 +556,22 @@ class NnGrid {
     const vf qx = vf{} + q.x;  // broadcasts
     const vf qy = vf{} + q.y;
     const vf qz = vf{} + q.z;
-    vf vmin[2] = {vf{} + best_d2, vf{} + best_d2};
-    vi slot[2] = {vi{} - 1, vi{} - 1};
-    vi cur[2] = {lane + static_cast<std::int32_t>(first),
-                 lane + static_cast<std::int32_t>(first + W)};
-    const vi step = vi{} + 2 * W;
-    for (std::uint32_t a = first; a < last; a += 2 * W) {
-      for (int h = 0; h < 2; ++h) {
+    static_assert(A == 1 || A == 2);
+    vf vmin[A];
+    vi slot[A];
+    vi cur[A];
+    for (int h = 0; h < A; ++h) {
+      vmin[h] = vf{} + best_d2;
+      slot[h] = vi{} - 1;
+      cur[h] = lane + static_cast<std::int32_t>(first + static_cast<std::uint32_t>(h * W));
+    }
+    const vi step = vi{} + A * W;
+    for (std::uint32_t a = first; a < last; a += A * W) {
+      for (int h = 0; h < A; ++h) {
         vf x, y, z;
-        std::memcpy(&x, xs_.data() + a + static_cast<std::uint32_t>(h * W), sizeof x);
-        std::memcpy(&y, ys_.data() + a + static_cast<std::uint32_t>(h * W), sizeof y);
-        std::memcpy(&z, zs_.data() + a + static_cast<std::uint32_t>(h * W), sizeof z);
+        std::memcpy(&x, s.xs.data() + a + static_cast<std::uint32_t>(h * W), sizeof x);
+        std::memcpy(&y, s.ys.data() + a + static_cast<std::uint32_t>(h * W), sizeof y);
+        std::memcpy(&z, s.zs.data() + a + static_cast<std::uint32_t>(h * W), sizeof z);
         x -= qx;
         y -= qy;
         z -= qz;
@@ -464,7 +584,7 @@ class NnGrid {
       }
     }
     std::int32_t best_slot = -1;
-    for (int h = 0; h < 2; ++h) {
+    for (int h = 0; h < A; ++h) {
       for (int k = 0; k < W; ++k) {
         const float v = vmin[h][k];
         const std::int32_t sl = slot[h][k];
@@ -475,8 +595,8 @@ class NnGrid {
       }
     }
     if (best_slot >= 0) {
-      const auto s = static_cast<std::size_t>(best_slot);
-      best = Point{xs_[s], ys_[s], zs_[s], ids_[s]};
+      const auto k = static_cast<std::size_t>(best_slot);
+      best = Point{s.xs[k], s.ys[k], s.zs[k], s.ids[k]};
     }
   }
 
@@ -488,8 +608,9 @@ class NnGrid {
   std::array<float, 3> extent_{0.0f, 0.0f, 0.0f};  // bounding box of the points, grid-local
   std::array<int, 3> corners_{0, 0, 0};
   std::vector<std::uint32_t> start_;  // corner k's block holds slots [start_[k], start_[k + 1])
-  std::vector<float> xs_, ys_, zs_;   // grid-local coordinates, by slot
-  std::vector<std::uint32_t> ids_;    // cloud index, by slot
+  Slots by_block_;                    // grid-local points, by block
+  Slots
+      by_cell_;  // the same, each once, by cell: cell k holds [cell_start_[k], cell_start_[k + 1])
   // Build scratch, kept for the next build (fresh pages cost more than the build itself).
   std::vector<Point> points_;
   std::vector<std::uint32_t> key_, cell_start_, fill_;
