@@ -94,9 +94,9 @@ class EpsGrid {
     dy2_ = (dims_[1] + 1) / 2;
     // Cells whose gap is g cells on the axes (sum of squares) can hold points within eps
     // when g side^2 <= eps^2 (with a margin for rounding in the cell assignment).
-    for (int dz = -reach_table; dz <= reach_table; ++dz) {
-      for (int dy = -reach_table; dy <= reach_table; ++dy) {
-        for (int dx = -reach_table; dx <= reach_table; ++dx) {
+    for (int dz = -reach_table; dz < reach_side - reach_table; ++dz) {
+      for (int dy = -reach_table; dy < reach_side - reach_table; ++dy) {
+        for (int dx = -reach_table; dx < reach_side - reach_table; ++dx) {
           const auto gap = [](int d) { return static_cast<double>(std::max(std::abs(d) - 1, 0)); };
           const double g2 =
               (gap(dx) * gap(dx) + gap(dy) * gap(dy) + gap(dz) * gap(dz)) * side_ * side_;
@@ -244,7 +244,9 @@ class EpsGrid {
                       (i4{} + static_cast<std::int32_t>(b));  // lanes before b
       sure -= (d2 < lo) & live;
       const i4 unsure = (d2 >= lo) & (d2 <= hi) & live;
-      if ((unsure[0] | unsure[1] | unsure[2] | unsure[3]) != 0) [[unlikely]] {
+      std::uint64_t halves[2];
+      std::memcpy(halves, &unsure, sizeof halves);
+      if ((halves[0] | halves[1]) != 0) [[unlikely]] {
         for (int l = 0; l < lanes; ++l) {
           if (unsure[l] != 0)
             count += exact_d2(s, j + static_cast<std::uint32_t>(l)) <= eps2_ ? 1 : 0;
@@ -301,13 +303,14 @@ class EpsGrid {
   [[nodiscard]] std::int32_t cell_y(std::size_t c) const { return cell_y_[c]; }
   [[nodiscard]] std::int32_t cell_z(std::size_t c) const { return cell_z_[c]; }
   [[nodiscard]] int cell_reach(std::size_t a, std::size_t b) const {
-    const int dx = cell_x_[b] - cell_x_[a];
-    const int dy = cell_y_[b] - cell_y_[a];
-    const int dz = cell_z_[b] - cell_z_[a];
-    if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) > reach_table)
+    // Offsets -reach_table .. reach_side - 1 - reach_table map to 0 .. reach_side - 1 (a power
+    // of two), so one test of the OR catches every offset off the table, negative ones too.
+    const auto ux = static_cast<std::uint32_t>(cell_x_[b] - cell_x_[a] + reach_table);
+    const auto uy = static_cast<std::uint32_t>(cell_y_[b] - cell_y_[a] + reach_table);
+    const auto uz = static_cast<std::uint32_t>(cell_z_[b] - cell_z_[a] + reach_table);
+    if ((ux | uy | uz) >= static_cast<std::uint32_t>(reach_side))
       return 2;
-    return reach_code_[static_cast<std::size_t>(
-        ((dz + reach_table) * reach_side + dy + reach_table) * reach_side + dx + reach_table)];
+    return reach_code_[(uz * reach_side + uy) * reach_side + ux];
   }
   [[nodiscard]] std::size_t cell_count() const noexcept { return cell_key_.size() - 1; }
   [[nodiscard]] bool clique_cells() const noexcept { return clique_; }
@@ -366,9 +369,9 @@ class EpsGrid {
   std::vector<std::uint32_t> run_start_;                // per cell + 1: its runs in runs_
   std::vector<Run> runs_;
   std::int64_t dy2_ = 1;  // super-rows along y
-  // cell_reach() by offset (dx, dy, dz), each in [-reach_table, reach_table].
+  // cell_reach() by offset (dx, dy, dz), each in [-reach_table, reach_side - 1 - reach_table].
   static constexpr int reach_table = 3;
-  static constexpr int reach_side = 2 * reach_table + 1;
+  static constexpr int reach_side = 8;  // offsets -3 .. 4
   std::array<std::uint8_t, reach_side * reach_side * reach_side> reach_code_{};
 };
 
