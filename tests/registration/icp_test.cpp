@@ -113,7 +113,8 @@ TEST_CASE("icp composes with the initial guess", "[icp]") {
 }
 
 TEST_CASE("icp results do not depend on the thread count", "[icp][determinism][threads]") {
-  const SurfacePair s = hand_pair(5, 10 * deg, 0.02);
+  // A model large enough to be split across threads (smaller ones run on the calling thread).
+  const SurfacePair s = hand_pair(5, 10 * deg, 0.02, 20000, 40000);
   const KdTree tree(s.data);
   const auto one = icp(s.model, tree, {.num_threads = 1});
   for (const int threads : {2, 3, 0}) {

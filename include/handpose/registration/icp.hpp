@@ -40,7 +40,9 @@ struct IcpParams {
   /// Extrapolate along runs of aligned steps (Besl & McKay's accelerated ICP), keeping only
   /// extrapolations that lower the error. Off by default: plain ICP, as in the paper.
   bool acceleration = false;
-  int num_threads = 1;  ///< 0 = all cores; the result does not depend on it
+  /// 0 = all cores; the result does not depend on it. Models under 16,384 points run on the
+  /// calling thread (spawning threads per pass would cost more than it saves).
+  int num_threads = 1;
 
   void validate() const {
     if (max_iterations < 0)
@@ -290,6 +292,10 @@ class IcpEngine {
     const double max_d = p.max_correspondence_distance;
     const float max_d2 = std::isfinite(max_d) ? static_cast<float>(max_d * max_d * (1.0 + 1e-6))
                                               : std::numeric_limits<float>::infinity();
+    // Threads are spawned per pass: for a small model that costs more than the pass (3,000
+    // points: 12 ms with two threads against 10 ms with one), so it runs on this thread. The
+    // result is the same for every thread count either way.
+    const int threads = n >= parallel_min_points ? p.num_threads : 1;
     Eigen::Isometry3d T = initial;
     double previous_rmse = std::numeric_limits<double>::quiet_NaN();
     double previous_motion = std::numeric_limits<double>::infinity();
@@ -306,7 +312,7 @@ class IcpEngine {
       // 1. Correspondences at T (in parallel over fixed blocks; per-point outputs only).
       const Eigen::Matrix3d A = T.linear();
       const Eigen::Vector3d b = T * model.centroid - grid_.origin();
-      for_each_block(n, 512, p.num_threads, [&](std::size_t first, std::size_t last, std::size_t) {
+      for_each_block(n, 512, threads, [&](std::size_t first, std::size_t last, std::size_t) {
         for (std::size_t i = first; i < last; ++i) {
           // A point with no match of its own borrows its predecessor's (points are in Morton
           // order, so it is a near one): any real point bounds the search.
@@ -481,7 +487,9 @@ class IcpEngine {
     ws.d2[i] = best_d2;
   }
 
-  static constexpr std::size_t max_spare_bytes = std::size_t{16} << 20;
+  static constexpr std::size_t max_spare_bytes = std::size_t{64}
+                                                 << 20;  // a grid over about 400k target points
+  static constexpr std::size_t parallel_min_points = 16384;
 
   const KdTree<Data>* tree_;
   NnGrid grid_;
@@ -510,7 +518,8 @@ class IcpEngine {
 /// @note    Exact nearest neighbours (not approximate); O(iterations * n log m). Threads split
 ///          the correspondence search into fixed blocks: identical results for every count.
 /// @note    Memory: the search grid, the model copy and the per-point state are kept per thread
-///          between calls (the grid up to 16 MB), so calls frame after frame allocate nothing.
+///          between calls (the grid up to 64 MB, about 400k target points), so calls frame after
+///          frame allocate nothing.
 /// @code
 ///   const handpose::KdTree tree(scene);
 ///   const auto r = handpose::icp(model, tree, {.max_correspondence_distance = 0.05});
