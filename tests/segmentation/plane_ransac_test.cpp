@@ -121,6 +121,20 @@ TEST_CASE("fit_plane_ransac: seeds and threads", "[segmentation][threads]") {
     CHECK(other.inliers == one.inliers);
     CHECK(other.iterations == one.iterations);
   }
+  // Scoring every hypothesis on every point of a large cloud: batches big enough to be
+  // scored on several threads (small ones stay on the calling thread).
+  const auto big = noisy_plane(10, 80000, 80000, 0.004);
+  PlaneRansacParams all = base;
+  all.scoring_points = 0;
+  const auto big_one = fit_plane_ransac(big.points, all);
+  for (const int threads : {2, 3}) {
+    PlaneRansacParams p = all;
+    p.num_threads = threads;
+    const auto other = fit_plane_ransac(big.points, p);
+    CHECK(other.plane == big_one.plane);
+    CHECK(other.inliers == big_one.inliers);
+    CHECK(other.iterations == big_one.iterations);
+  }
   const auto again = fit_plane_ransac(s.points, base);
   CHECK(again.plane == one.plane);
   PlaneRansacParams other_seed = base;

@@ -187,7 +187,9 @@ struct PlaneInput {
 };
 
 inline constexpr std::size_t plane_block = 16384;  // points per block of a pass
-inline constexpr std::size_t plane_chunk = 64;     // points read into float arrays at once
+// Point evaluations a batch of hypotheses must hold before it is scored on several threads.
+inline constexpr double parallel_min_work = 2.0 * 1024 * 1024;
+inline constexpr std::size_t plane_chunk = 64;  // points read into float arrays at once
 
 /// Reads the input 64 points at a time into float arrays relative to ref (NaN for holes and
 /// for the padding of a short last chunk) and calls fn(first, len, X, Y, Z) on each, over
@@ -553,7 +555,14 @@ PlaneFit plane_ransac(const PlaneInput<Cloud>& in, const PlaneRansacParams& p) {
       h.plane = {nn.x(), nn.y(), nn.z(), -nn.dot(pa)};
       h.valid = true;
     }
-    for_each_block(count, 1, p.num_threads, [&](std::size_t first, std::size_t last, std::size_t) {
+    // Threads are spawned per batch: worth it only for a batch of real work (scoring on every
+    // point), not for 16 hypotheses on 4,096 points (a few microseconds: with two threads the
+    // 1,000-iteration fit took 8.5 ms against 2.9 ms on one).
+    const int score_threads =
+        static_cast<double>(count) * static_cast<double>(scored) >= parallel_min_work
+            ? p.num_threads
+            : 1;
+    for_each_block(count, 1, score_threads, [&](std::size_t first, std::size_t last, std::size_t) {
       for (std::size_t i = first; i < last; ++i) {
         if (hyps[i].valid)
           hyps[i].score = score(hyps[i].plane);
