@@ -20,10 +20,22 @@ target_include_directories(stochastic_success PRIVATE ${PROJECT_SOURCE_DIR}/test
 target_link_libraries(stochastic_success PRIVATE handpose::handpose)
 target_compile_options(stochastic_success PRIVATE ${HANDPOSE_WARNINGS})
 
+# Not timings either: time and memory against input size, and the long run (issue #7).
+foreach(tool scaling soak)
+  add_executable(${tool} ${tool}.cpp)
+  target_include_directories(${tool} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/examples)
+  target_link_libraries(${tool} PRIVATE handpose::handpose)
+  target_compile_options(${tool} PRIVATE ${HANDPOSE_WARNINGS})
+endforeach()
+
 # CI builds the benchmarks and smoke-runs them; it never judges their times.
 if(HANDPOSE_BUILD_TESTS)
   foreach(b icp_bench search_bench segmentation_bench synth_bench matching_bench)
     add_test(NAME smoke_${b} COMMAND ${b} --benchmark_min_time=0.01)
   endforeach()
   add_test(NAME smoke_stochastic_success COMMAND stochastic_success 2)
+  add_test(NAME smoke_scaling COMMAND scaling --quick --reps 1 --out ${CMAKE_CURRENT_BINARY_DIR})
+  # The soak's CI version: 300 frames, four cycles of the five sequences; results must repeat
+  # a fresh estimator's and memory must stay flat after the first cycle.
+  add_test(NAME soak_300_frames COMMAND soak --frames 300 --per-sequence 15 --check)
 endif()

@@ -16,7 +16,8 @@ namespace handpose::examples {
 
 struct Series {
   std::string name;
-  std::vector<double> y;  ///< one value per frame; NaN = no value (a gap)
+  std::vector<double> y;       ///< one value per frame (or per x); NaN = no value (a gap)
+  std::vector<double> x = {};  ///< empty: the index (frames)
 };
 
 inline std::string svg_escape(const std::string& s) {
@@ -43,31 +44,50 @@ inline std::string svg_escape(const std::string& s) {
 }
 
 /// A line plot of series over frame numbers, with axes, ticks and a legend.
-inline void write_svg_plot(const std::string& path, const std::string& title,
-                           const std::string& y_label, const std::vector<Series>& series) {
+/// A line plot of series over x (series[k].x, or the index when it is empty) as SVG; with
+/// `log_axes` both axes are logarithmic (values <= 0 are left out) with ticks at the decades,
+/// as a plot of time against input size wants.
+inline void write_svg_xy(const std::string& path, const std::string& title,
+                         const std::string& x_label, const std::string& y_label,
+                         const std::vector<Series>& series, bool log_axes) {
   constexpr double W = 760, H = 360, L = 64, R = 150, T = 36, B = 44;
-  std::size_t n = 0;
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  const auto fx = [&](double v) { return log_axes ? (v > 0 ? std::log10(v) : NAN) : v; };
+  const auto x_of = [](const Series& s, std::size_t i) {
+    return s.x.empty() ? static_cast<double>(i) : s.x[i];
+  };
+  double xlo = std::numeric_limits<double>::infinity(), xhi = -xlo;
+  double lo = xlo, hi = -xlo;
   for (const auto& s : series) {
-    n = std::max(n, s.y.size());
-    for (const double v : s.y) {
-      if (std::isfinite(v)) {
+    for (std::size_t i = 0; i < s.y.size(); ++i) {
+      const double x = fx(x_of(s, i)), v = fx(s.y[i]);
+      if (std::isfinite(x) && std::isfinite(v)) {
+        xlo = std::min(xlo, x);
+        xhi = std::max(xhi, x);
         lo = std::min(lo, v);
         hi = std::max(hi, v);
       }
     }
   }
   if (!std::isfinite(lo)) {
-    lo = 0.0;
-    hi = 1.0;
+    lo = xlo = 0.0;
+    hi = xhi = 1.0;
   }
-  lo = std::min(lo, 0.0);
+  if (log_axes) {
+    lo = std::floor(lo);
+    hi = std::ceil(hi);
+    xlo = std::floor(xlo);
+    xhi = std::ceil(xhi);
+  } else {
+    lo = std::min(lo, 0.0);
+    hi *= 1.05;
+  }
   if (hi <= lo)
     hi = lo + 1.0;
-  hi *= 1.05;
-  const double xs = n > 1 ? (W - L - R) / static_cast<double>(n - 1) : 0.0;
-  const auto X = [&](std::size_t i) { return L + xs * static_cast<double>(i); };
+  if (xhi <= xlo)
+    xhi = xlo + 1.0;
+  const auto X = [&](double x) { return L + (W - L - R) * (x - xlo) / (xhi - xlo); };
   const auto Y = [&](double v) { return T + (H - T - B) * (1.0 - (v - lo) / (hi - lo)); };
+  const auto label = [&](double v) { return log_axes ? std::pow(10.0, v) : v; };
   std::ofstream out(path);
   if (!out)
     throw std::runtime_error(path + ": cannot write");
@@ -76,22 +96,26 @@ inline void write_svg_plot(const std::string& path, const std::string& title,
       << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" "
          "fill=\"white\"/>\n<text x=\""
       << L << "\" y=\"22\" font-size=\"15\">" << svg_escape(title) << "</text>\n";
-  for (int k = 0; k <= 4; ++k) {  // horizontal grid and y ticks
-    const double v = lo + (hi - lo) * k / 4.0;
+  const int yticks = log_axes ? static_cast<int>(hi - lo) : 4;
+  for (int k = 0; k <= yticks; ++k) {  // horizontal grid and y ticks
+    const double v = lo + (hi - lo) * k / yticks;
     std::snprintf(buf, sizeof buf,
                   "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#ddd\"/>"
                   "<text x=\"%g\" y=\"%.1f\" text-anchor=\"end\">%.3g</text>\n",
-                  L, Y(v), W - R, Y(v), L - 6, Y(v) + 4, v);
+                  L, Y(v), W - R, Y(v), L - 6, Y(v) + 4, label(v));
     out << buf;
   }
-  for (int k = 0; k <= 5 && n > 0; ++k) {  // x ticks
-    const auto i = static_cast<std::size_t>(std::lround(static_cast<double>(n - 1) * k / 5.0));
-    std::snprintf(buf, sizeof buf, "<text x=\"%.1f\" y=\"%g\" text-anchor=\"middle\">%zu</text>\n",
-                  X(i), H - B + 16, i);
+  const int xticks = log_axes ? static_cast<int>(xhi - xlo) : 5;
+  for (int k = 0; k <= xticks; ++k) {  // x ticks
+    double x = xlo + (xhi - xlo) * k / xticks;
+    if (!log_axes && series.size() > 0 && series[0].x.empty())
+      x = std::round(x);
+    std::snprintf(buf, sizeof buf, "<text x=\"%.1f\" y=\"%g\" text-anchor=\"middle\">%.3g</text>\n",
+                  X(x), H - B + 16, label(x));
     out << buf;
   }
-  out << "<text x=\"" << (L + W - R) / 2 << "\" y=\"" << H - 8
-      << "\" text-anchor=\"middle\">frame</text>\n<text x=\"14\" y=\"" << (T + H - B) / 2
+  out << "<text x=\"" << (L + W - R) / 2 << "\" y=\"" << H - 8 << "\" text-anchor=\"middle\">"
+      << svg_escape(x_label) << "</text>\n<text x=\"14\" y=\"" << (T + H - B) / 2
       << "\" transform=\"rotate(-90 14 " << (T + H - B) / 2 << ")\" text-anchor=\"middle\">"
       << svg_escape(y_label) << "</text>\n<rect x=\"" << L << "\" y=\"" << T << "\" width=\""
       << W - L - R << "\" height=\"" << H - T - B << "\" fill=\"none\" stroke=\"#444\"/>\n";
@@ -102,12 +126,12 @@ inline void write_svg_plot(const std::string& path, const std::string& title,
     std::string d;
     bool pen = false;
     for (std::size_t i = 0; i < series[s].y.size(); ++i) {
-      const double v = series[s].y[i];
-      if (!std::isfinite(v)) {
+      const double x = fx(x_of(series[s], i)), v = fx(series[s].y[i]);
+      if (!std::isfinite(x) || !std::isfinite(v)) {
         pen = false;
         continue;
       }
-      std::snprintf(buf, sizeof buf, "%c%.1f %.1f ", pen ? 'L' : 'M', X(i), Y(v));
+      std::snprintf(buf, sizeof buf, "%c%.1f %.1f ", pen ? 'L' : 'M', X(x), Y(v));
       d += buf;
       pen = true;
     }
@@ -120,6 +144,12 @@ inline void write_svg_plot(const std::string& path, const std::string& title,
     out << buf << svg_escape(series[s].name) << "</text>\n";
   }
   out << "</svg>\n";
+}
+
+/// Per-frame series (x = the frame index) on linear axes.
+inline void write_svg_plot(const std::string& path, const std::string& title,
+                           const std::string& y_label, const std::vector<Series>& series) {
+  write_svg_xy(path, title, "frame", y_label, series, false);
 }
 
 }  // namespace handpose::examples
