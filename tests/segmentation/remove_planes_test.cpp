@@ -159,3 +159,40 @@ TEST_CASE("remove_planes on an index subset keeps its order; bad input", "[segme
   const std::vector<std::uint32_t> bad{1};
   CHECK_THROWS_WITH(remove_planes(empty, bad), Contains("out of range"));
 }
+
+TEST_CASE("a PlaneWorkspace reused frame after frame gives fresh results", "[segmentation]") {
+  // The scene, then a smaller cloud, then an index subset, then the scene again: each call
+  // must equal a call with buffers of its own; a bad call throws and leaves the last result.
+  handpose::PlaneWorkspace ws;
+  const auto& s = scene();
+  const RemovePlanesParams p{.ransac = {.distance_threshold = 0.025}};
+  const auto same = [](const handpose::PlaneRemoval& a, const handpose::PlaneRemoval& b) {
+    if (a.remaining != b.remaining || a.planes.size() != b.planes.size() || a.status != b.status ||
+        a.skipped_nonfinite != b.skipped_nonfinite)
+      return false;
+    for (std::size_t k = 0; k < a.planes.size(); ++k) {
+      if (a.planes[k].plane != b.planes[k].plane || a.planes[k].inliers != b.planes[k].inliers)
+        return false;
+    }
+    return true;
+  };
+  std::vector<Eigen::Vector3f> half(
+      s.points.begin(), s.points.begin() + static_cast<std::ptrdiff_t>(s.points.size() / 2));
+  std::vector<std::uint32_t> idx;
+  for (std::uint32_t i = 0; i < s.points.size(); i += 3)
+    idx.push_back(i);
+  for (int round = 0; round < 2; ++round) {
+    CHECK(same(remove_planes(s.points, p, ws), remove_planes(s.points, p)));
+    CHECK(same(remove_planes(half, p, ws), remove_planes(half, p)));
+    CHECK(same(remove_planes(s.points, idx, p, ws), remove_planes(s.points, idx, p)));
+    const auto& last = remove_planes(s.points, p, ws);
+    REQUIRE(last.planes.size() == 2);
+    const auto kept = last.remaining;
+    const std::vector<std::uint32_t> bad{0, static_cast<std::uint32_t>(s.points.size())};
+    CHECK_THROWS_WITH(remove_planes(s.points, bad, p, ws), Contains("out of range"));
+    RemovePlanesParams wrong = p;
+    wrong.max_planes = -1;
+    CHECK_THROWS_WITH(remove_planes(s.points, wrong, ws), Contains("max_planes"));
+    CHECK(ws.result.remaining == kept);
+  }
+}

@@ -68,7 +68,7 @@ class HandPoseEstimator {
   [[nodiscard]] const EstimatorParams& params() const noexcept { return p_; }
   [[nodiscard]] const PoseMatcher& matcher() const noexcept { return matcher_; }
   /// The last frame's background removal: the planes and the cloud indices left.
-  [[nodiscard]] const PlaneRemoval& background() const noexcept { return background_; }
+  [[nodiscard]] const PlaneRemoval& background() const noexcept { return planes_.result; }
   /// The last frame's clusters, one label per index of background().remaining (a Track's
   /// `cluster` is one of these labels).
   [[nodiscard]] const Clustering& clusters() const noexcept { return clusters_; }
@@ -89,13 +89,13 @@ class HandPoseEstimator {
     planes.ransac.distance_threshold *= s;
     DbscanParams clusters = p_.clusters;
     clusters.eps *= s;
-    background_ = remove_planes(cloud, planes);
+    const PlaneRemoval& background = remove_planes(cloud, planes, planes_);
     const auto t1 = clock::now();
-    clusters_ = background_.remaining.empty()
+    clusters_ = background.remaining.empty()
                     ? Clustering{}
-                    : cluster_dbscan(cloud, background_.remaining, clusters, workspace_);
+                    : cluster_dbscan(cloud, background.remaining, clusters, workspace_);
     const auto t2 = clock::now();
-    matcher_.update(cloud, background_.remaining, clusters_, result_);
+    matcher_.update(cloud, background.remaining, clusters_, result_);
     const auto t3 = clock::now();
     result_.timings_ms = {ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t0, t3)};
     return result_;
@@ -128,7 +128,7 @@ class HandPoseEstimator {
   std::vector<double> depths_;
   PoseMatcher matcher_;
   ClusterWorkspace workspace_;
-  PlaneRemoval background_;
+  PlaneWorkspace planes_;  // holds background()
   Clustering clusters_;
   FrameResult result_;
 };

@@ -422,9 +422,16 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
   }
 }
 
+/// `inliers_buffer` (optional) lends its capacity to the fit's inliers (remove_planes passes
+/// the buffers of the last frame's planes: a fresh page costs more than the test per point).
 template <point_cloud Cloud>
-PlaneFit plane_ransac(const PlaneInput<Cloud>& in, const PlaneRansacParams& p) {
+PlaneFit plane_ransac(const PlaneInput<Cloud>& in, const PlaneRansacParams& p,
+                      std::vector<std::uint32_t>* inliers_buffer = nullptr) {
   PlaneFit fit;
+  if (inliers_buffer != nullptr) {
+    fit.inliers.swap(*inliers_buffer);
+    fit.inliers.clear();
+  }
   const std::size_t n = in.n;
   Rng rng(p.seed);
   // Finite points are drawn by rejection (no copy of the cloud). Once that keeps failing,

@@ -27,9 +27,9 @@ struct RemovePlanesParams {
   std::size_t min_inliers = 500;
   /// ... and at least this share of the finite input points ...
   double min_share = 0.05;
-  /// ... and its inliers span at least this much [m] across their minor in-plane axis (5th to 95th percentile; so a
-  /// long strip such as a forearm and flat hand does not count): a wall or a table, not an
-  /// open hand close to the camera. 0 = any size.
+  /// ... and its inliers span at least this much [m] across their minor in-plane axis (5th to 95th
+  /// percentile; so a long strip such as a forearm and flat hand does not count): a wall or a
+  /// table, not an open hand close to the camera. 0 = any size.
   double min_extent = 0.0;
 
   void validate() const {
@@ -99,37 +99,73 @@ double plane_span(const Cloud& cloud, const PlaneFit& fit) {
   return *hi - low;
 }
 
+/// remove_planes into `out`, reusing its buffers: `in` (its ids become the remaining points;
+/// in.ids takes the buffer out.remaining had), `removed` (a mask) and `spare` (inlier buffers,
+/// which the last call's planes hand back).
 template <point_cloud Cloud>
-PlaneRemoval remove_planes(const Cloud& cloud, FiniteInput in, const RemovePlanesParams& p) {
-  PlaneRemoval out;
+void remove_planes_into(const Cloud& cloud, FiniteInput& in, const RemovePlanesParams& p,
+                        PlaneRemoval& out, std::vector<std::uint8_t>& removed,
+                        std::vector<std::vector<std::uint32_t>>& spare) {
+  for (auto& f : out.planes)
+    spare.push_back(std::move(f.inliers));
+  out.planes.clear();
   out.skipped_nonfinite = in.skipped_nonfinite;
   out.status = in.ids.empty() ? Status::too_few_points : Status::ok;
   const std::size_t finite = in.ids.size();
   const auto needed = std::max<std::size_t>(
       {p.min_inliers,
        static_cast<std::size_t>(std::ceil(p.min_share * static_cast<double>(finite))), 3});
-  std::vector<std::uint32_t> remaining = std::move(in.ids);
-  std::vector<std::uint8_t> removed;
+  std::vector<std::uint32_t>& remaining = out.remaining;
+  remaining.swap(in.ids);
+  bool marked = false;
   for (int k = 0; k < p.max_planes && remaining.size() >= needed; ++k) {
     PlaneRansacParams rp = p.ransac;
     rp.seed = splitmix64(p.ransac.seed + static_cast<std::uint64_t>(k));
-    PlaneFit fit = fit_plane_ransac(cloud, std::span<const std::uint32_t>(remaining), rp);
-    if (!fit.ok() || fit.inliers.size() < needed)
+    std::vector<std::uint32_t> buffer;
+    if (!spare.empty()) {
+      buffer = std::move(spare.back());
+      spare.pop_back();
+    }
+    PlaneFit fit = plane_ransac(
+        PlaneInput<Cloud>{cloud, std::span<const std::uint32_t>(remaining), remaining.size()}, rp,
+        &buffer);
+    if (!fit.ok() || fit.inliers.size() < needed ||
+        (p.min_extent > 0.0 && plane_span(cloud, fit) < p.min_extent)) {
+      spare.push_back(std::move(fit.inliers));
       break;
-    if (p.min_extent > 0.0 && plane_span(cloud, fit) < p.min_extent)
-      break;
-    if (removed.empty())
+    }
+    if (!marked)
       removed.assign(point_count(cloud), 0);
+    marked = true;
     for (const std::uint32_t i : fit.inliers)
       removed[i] = 1;
     std::erase_if(remaining, [&](std::uint32_t i) { return removed[i] != 0; });
     out.planes.push_back(std::move(fit));
   }
-  out.remaining = std::move(remaining);
+}
+
+template <point_cloud Cloud>
+PlaneRemoval remove_planes(const Cloud& cloud, FiniteInput in, const RemovePlanesParams& p) {
+  PlaneRemoval out;
+  std::vector<std::uint8_t> removed;
+  std::vector<std::vector<std::uint32_t>> spare;
+  remove_planes_into(cloud, in, p, out, removed, spare);
   return out;
 }
 
 }  // namespace detail
+
+/// Buffers of remove_planes() kept between calls: pass the same workspace frame after frame
+/// and, once it has grown to the largest frame, a call allocates nothing (on this project's VM
+/// a 1280 x 1024 frame spent more time in the page faults of fresh buffers than in RANSAC).
+/// Holds O(n) memory of the largest input seen; not for two threads at once. `result` is the
+/// last call's result; the other members are implementation details.
+struct PlaneWorkspace {
+  PlaneRemoval result;
+  detail::FiniteInput input;
+  std::vector<std::uint8_t> removed;
+  std::vector<std::vector<std::uint32_t>> spare;
+};
 
 /// Background subtraction: fits the dominant plane (fit_plane_ransac), removes its inliers,
 /// and repeats on what is left, up to max_planes planes, while a plane still holds at least
@@ -153,6 +189,29 @@ template <point_cloud Cloud>
   params.validate();
   return detail::remove_planes(cloud, detail::FiniteInput::of(cloud, indices, "remove_planes"),
                                params);
+}
+
+/// remove_planes() reusing `workspace`'s buffers; the result stays valid until the next call
+/// with that workspace. Invalid params or an index out of range throw before anything changes.
+template <point_cloud Cloud>
+const PlaneRemoval& remove_planes(const Cloud& cloud, const RemovePlanesParams& params,
+                                  PlaneWorkspace& workspace) {
+  params.validate();
+  workspace.input.assign(cloud, "remove_planes");
+  detail::remove_planes_into(cloud, workspace.input, params, workspace.result, workspace.removed,
+                             workspace.spare);
+  return workspace.result;
+}
+
+/// The same on cloud[indices], reusing `workspace`.
+template <point_cloud Cloud>
+const PlaneRemoval& remove_planes(const Cloud& cloud, std::span<const std::uint32_t> indices,
+                                  const RemovePlanesParams& params, PlaneWorkspace& workspace) {
+  params.validate();
+  workspace.input.assign(cloud, indices, "remove_planes");
+  detail::remove_planes_into(cloud, workspace.input, params, workspace.result, workspace.removed,
+                             workspace.spare);
+  return workspace.result;
 }
 
 }  // namespace handpose
