@@ -19,6 +19,7 @@
 #include <handpose/cloud.hpp>
 #include <handpose/registration.hpp>
 
+#include "io/gt_log.hpp"
 #include "io/pcd.hpp"
 #include "io/ply.hpp"
 
@@ -27,29 +28,6 @@ namespace {
 std::vector<Eigen::Vector3f> load(const std::string& path) {
   return path.ends_with(".pcd") ? handpose::io::read_pcd(path).points
                                 : handpose::io::read_ply(path);
-}
-
-// The matrix of pair (i, j) in a gt.log, or throws.
-Eigen::Isometry3d read_truth(const std::string& path, int i, int j) {
-  std::ifstream in(path);
-  if (!in)
-    throw std::runtime_error(path + ": cannot open");
-  int a = 0, b = 0, n = 0;
-  while (in >> a >> b >> n) {
-    Eigen::Matrix4d m;
-    for (int r = 0; r < 4; ++r) {
-      for (int c = 0; c < 4; ++c)
-        in >> m(r, c);
-    }
-    if (!in)
-      break;
-    if (a == i && b == j) {
-      Eigen::Isometry3d T;
-      T.matrix() = m;
-      return T;
-    }
-  }
-  throw std::runtime_error(path + ": no pair " + std::to_string(i) + " " + std::to_string(j));
 }
 
 }  // namespace
@@ -101,7 +79,7 @@ int main(int argc, char** argv) {
     Eigen::Isometry3d initial = Eigen::Isometry3d::Identity();
     std::optional<Eigen::Isometry3d> truth;
     if (!truth_path.empty()) {
-      truth = read_truth(truth_path, ti, tj);
+      truth = handpose::io::read_gt_log_pair(truth_path, ti, tj);
       // The truth turned about a fixed axis by perturb_deg and moved perturb_cm.
       const Eigen::Vector3d axis = Eigen::Vector3d(1, 2, 3).normalized();
       Eigen::Isometry3d delta = Eigen::Isometry3d::Identity();

@@ -33,6 +33,7 @@
 #include <support/scenes.hpp>
 
 #include "compare.hpp"
+#include "io/gt_log.hpp"
 #include "io/ply.hpp"
 
 #ifndef HANDPOSE_REAL_DATA_DIR
@@ -265,26 +266,6 @@ struct Options {
     return only.empty() || std::find(only.begin(), only.end(), task) != only.end();
   }
 };
-
-Eigen::Isometry3d read_truth(const std::string& path, int i, int j) {
-  std::ifstream in(path);
-  if (!in)
-    throw std::runtime_error(path + ": cannot open");
-  int a = 0, b = 0, n = 0;
-  while (in >> a >> b >> n) {
-    Eigen::Matrix4d m;
-    for (int r = 0; r < 4; ++r) {
-      for (int c = 0; c < 4; ++c)
-        in >> m(r, c);
-    }
-    if (a == i && b == j) {
-      Eigen::Isometry3d T;
-      T.matrix() = m;
-      return T;
-    }
-  }
-  throw std::runtime_error(path + ": no pair " + std::to_string(i) + " " + std::to_string(j));
-}
 
 // ICP, 30 fixed iterations, the session (target search structure) built inside the timing.
 void icp_task(const std::string& task, const std::vector<Library>& libs, const Cloud& model,
@@ -524,7 +505,7 @@ int main(int argc, char** argv) {
       k_source = handpose::io::read_ply(kitchen + "cloud_bin_1.ply");
       k_target = handpose::io::read_ply(kitchen + "cloud_bin_0.ply");
       k_large = handpose::io::read_ply(kitchen + "cloud_bin_4.ply");
-      k_truth = read_truth(kitchen + "gt.log", 0, 1);
+      k_truth = handpose::io::read_gt_log_pair(kitchen + "gt.log", 0, 1);
       // 5 deg about the source's centroid (where the truth puts it) and 5 cm off.
       const Eigen::Vector3d c = k_truth * ht::centroid(k_source);
       const Eigen::Matrix3d R =
