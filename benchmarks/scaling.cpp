@@ -4,12 +4,14 @@
 // scaling: time and memory against input size (issue #7) for ICP (model 500..50k points onto
 // 15k; 3k onto 5k..300k), RANSAC (10k..1.2M points: the Kinect-like frame rendered from 128 x 96
 // to 1280 x 960), DBSCAN (5k..1M points at constant density) and a whole tracking frame (QVGA,
-// VGA, SXGA). Each size runs in a child process of its own, so its memory peak is its own: the
-// peak resident memory the algorithm added over its input (Linux: VmHWM, reset after the input
-// is made). Prints a table with the fitted growth exponent, writes JSON and one log-log SVG per
-// algorithm.
+// VGA, SXGA). Each size's memory is measured in a child process of its own, so its peak is its
+// own: the peak resident memory the algorithm added over its input (Linux: VmHWM, reset after
+// the input is made). Times come from one child holding every size of a curve, in rounds that
+// run each size once in turn, so neighbouring sizes are compared on the same moments of this
+// noisy machine. Prints a table with the fitted growth exponent and each neighbouring pair's
+// growth against n log n, writes JSON and one log-log SVG per algorithm.
 //
-//   scaling [--quick] [--reps N] [--out DIR] [--json FILE]
+//   scaling [--quick] [--reps ROUNDS] [--out DIR] [--json FILE]
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -50,15 +52,16 @@ double mb(std::size_t n) {
 
 struct Point {
   double n = 0;         // input size (points)
-  double ms = 0;        // median time
+  double ms = 0;        // median time over the rounds
   double extra_mb = 0;  // peak resident memory added by the algorithm
   double input_mb = 0;  // the input's own size
 };
 
-/// In a child process: make the input (untimed), reset the memory peak, run once cold, then
-/// `reps` times warm; the median warm time and the peak over the input.
-Point measure(int reps,
-              const std::function<std::function<void()>(double& n, double& input_mb)>& setup) {
+/// Makes one size's input (untimed): sets n and input_mb and returns the run to time.
+using Setup = std::function<std::function<void()>(double& n, double& input_mb)>;
+
+/// Runs fn in a child process and returns the doubles it produced (through a pipe).
+std::vector<double> in_child(const std::function<std::vector<double>()>& fn) {
   int fd[2];
   if (pipe(fd) != 0)
     throw std::runtime_error("pipe failed");
@@ -67,32 +70,120 @@ Point measure(int reps,
     throw std::runtime_error("fork failed");
   if (pid == 0) {
     close(fd[0]);
-    Point p;
-    const auto run = setup(p.n, p.input_mb);
-    bench::reset_peak();
-    const long rss0 = status_kb("VmRSS");
-    run();  // cold: the first call allocates its workspaces
-    std::vector<double> t;
-    for (int r = 0; r < reps; ++r) {
-      const double t0 = now_ms();
-      run();
-      t.push_back(now_ms() - t0);
+    int rc = 0;
+    try {
+      const std::vector<double> v = fn();
+      const std::size_t count = v.size();
+      const auto put = [&](const void* p, std::size_t bytes) {
+        if (write(fd[1], p, bytes) != static_cast<ssize_t>(bytes))
+          rc = 1;
+      };
+      put(&count, sizeof count);
+      put(v.data(), count * sizeof(double));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "scaling (child): %s\n", e.what());
+      rc = 1;
     }
-    std::sort(t.begin(), t.end());
-    p.ms = t[t.size() / 2];
-    p.extra_mb = static_cast<double>(status_kb("VmHWM") - rss0) / 1024.0;
-    const ssize_t w = write(fd[1], &p, sizeof p);
-    _exit(w == static_cast<ssize_t>(sizeof p) ? 0 : 1);
+    _exit(rc);
   }
   close(fd[1]);
-  Point p;
-  const ssize_t got = read(fd[0], &p, sizeof p);
+  const auto get = [&](void* p, std::size_t bytes) {
+    auto* at = static_cast<char*>(p);
+    while (bytes > 0) {
+      const ssize_t got = read(fd[0], at, bytes);
+      if (got <= 0)
+        return false;
+      at += got;
+      bytes -= static_cast<std::size_t>(got);
+    }
+    return true;
+  };
+  std::size_t count = 0;
+  std::vector<double> v;
+  bool ok = get(&count, sizeof count);
+  if (ok) {
+    v.resize(count);
+    ok = get(v.data(), count * sizeof(double));
+  }
   close(fd[0]);
   int status = 0;
   waitpid(pid, &status, 0);
-  if (got != static_cast<ssize_t>(sizeof p) || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+  if (!ok || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
     throw std::runtime_error("a measurement's child process failed");
-  return p;
+  return v;
+}
+
+struct Pair {
+  double ratio = 0;  // median over the rounds of t(larger) / t(smaller), measured together
+  double nlogn = 0;  // what n log n allows: (n2 ln n2) / (n1 ln n1)
+};
+
+struct Curve {
+  std::string name, what;
+  std::vector<Point> points;
+  std::vector<Pair> pairs;  // between neighbouring sizes
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 == 1 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+/// Measures a curve. Memory: one child process per size (its input made, VmHWM reset, one cold
+/// and one warm run), so each peak is that size's own. Time: one child process holding every
+/// size's input, one cold run each, then `rounds` rounds running every size once in turn: the
+/// sizes share the machine's moments (this VM's speed swings by a third over seconds), each
+/// size's time is its median over the rounds and each neighbouring pair's growth the median
+/// of its per-round ratios.
+Curve measure(std::string name, std::string what, int rounds, const std::vector<Setup>& setups) {
+  Curve c{std::move(name), std::move(what), {}, {}};
+  for (const auto& setup : setups) {
+    const auto v = in_child([&] {
+      Point p;
+      const auto run = setup(p.n, p.input_mb);
+      bench::reset_peak();
+      const long rss0 = status_kb("VmRSS");
+      run();  // cold: the first call allocates its workspaces
+      run();
+      p.extra_mb = static_cast<double>(status_kb("VmHWM") - rss0) / 1024.0;
+      return std::vector<double>{p.n, p.input_mb, p.extra_mb};
+    });
+    c.points.push_back({v[0], 0.0, v[2], v[1]});
+  }
+  const std::size_t sizes = setups.size();
+  const auto t = in_child([&] {
+    std::vector<std::function<void()>> runs;
+    for (const auto& setup : setups) {
+      double n = 0, input_mb = 0;
+      runs.push_back(setup(n, input_mb));
+      runs.back()();  // cold
+    }
+    std::vector<double> ms(sizes * static_cast<std::size_t>(rounds));
+    for (std::size_t r = 0; r < static_cast<std::size_t>(rounds); ++r) {
+      for (std::size_t i = 0; i < sizes; ++i) {
+        const double t0 = now_ms();
+        runs[i]();
+        ms[r * sizes + i] = now_ms() - t0;
+      }
+    }
+    return ms;
+  });
+  const auto at = [&](std::size_t r, std::size_t i) { return t[r * sizes + i]; };
+  for (std::size_t i = 0; i < sizes; ++i) {
+    std::vector<double> v;
+    for (std::size_t r = 0; r < static_cast<std::size_t>(rounds); ++r)
+      v.push_back(at(r, i));
+    c.points[i].ms = median(v);
+  }
+  for (std::size_t i = 0; i + 1 < sizes; ++i) {
+    std::vector<double> v;
+    for (std::size_t r = 0; r < static_cast<std::size_t>(rounds); ++r)
+      v.push_back(at(r, i + 1) / at(r, i));
+    const double n1 = c.points[i].n, n2 = c.points[i + 1].n;
+    c.pairs.push_back({median(v), n2 * std::log(n2) / (n1 * std::log(n1))});
+  }
+  return c;
 }
 
 /// Least-squares slope of log(ms) against log(n): t ~ n^slope.
@@ -108,11 +199,6 @@ double growth(const std::vector<Point>& pts) {
   }
   return (m * sxy - sx * sy) / (m * sxx - sx * sx);
 }
-
-struct Curve {
-  std::string name, what;
-  std::vector<Point> points;
-};
 
 // The Kinect-like frame (wall, table, hand and arm) at w x h; its finite points.
 Cloud frame_points(int w, int h) {
@@ -134,7 +220,7 @@ Cloud frame_points(int w, int h) {
 
 int main(int argc, char** argv) {
   bool quick = false;
-  int reps = 5;
+  int reps = 9;  // rounds of the timing pass
   std::string out_dir = ".", json;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
@@ -147,7 +233,7 @@ int main(int argc, char** argv) {
     } else if (a == "--json" && k + 1 < argc) {
       json = argv[++k];
     } else {
-      std::fprintf(stderr, "usage: scaling [--quick] [--reps N] [--out DIR] [--json FILE]\n");
+      std::fprintf(stderr, "usage: scaling [--quick] [--reps ROUNDS] [--out DIR] [--json FILE]\n");
       return 2;
     }
   }
@@ -174,41 +260,57 @@ int main(int argc, char** argv) {
         });
       };
     };
-    Curve icp_m{"icp_model", "ICP, model points onto 15k", {}};
+    std::vector<Setup> icp_m, icp_t;
     for (const auto nm : models)
-      icp_m.points.push_back(measure(reps, icp_run(nm, 15000, true)));
-    curves.push_back(icp_m);
-    Curve icp_t{"icp_target", "ICP, 3k onto target points", {}};
+      icp_m.push_back(icp_run(nm, 15000, true));
+    curves.push_back(measure("icp_model", "ICP, model points onto 15k", reps, icp_m));
     for (const auto nt : targets)
-      icp_t.points.push_back(measure(reps, icp_run(3000, nt, false)));
-    curves.push_back(icp_t);
+      icp_t.push_back(icp_run(3000, nt, false));
+    curves.push_back(measure("icp_target", "ICP, 3k onto target points", reps, icp_t));
 
     // RANSAC plane (adaptive, threshold 10 mm) on the frame from 128 x 96 to 1280 x 960.
     const std::vector<std::pair<int, int>> sizes =
         quick ? std::vector<std::pair<int, int>>{{128, 96}, {320, 240}}
               : std::vector<std::pair<int, int>>{{128, 96},  {160, 120}, {320, 240},
                                                  {640, 480}, {960, 720}, {1280, 960}};
-    Curve ransac{"ransac", "fit_plane_ransac, frame points", {}};
+    std::vector<Setup> ransac;
     for (const auto& [w, h] : sizes) {
-      ransac.points.push_back(measure(reps, [&, w = w, h = h](double& n, double& input_mb) {
+      ransac.push_back([w = w, h = h](double& n, double& input_mb) {
         auto pts = std::make_shared<Cloud>(frame_points(w, h));
         n = static_cast<double>(pts->size());
         input_mb = mb(pts->size());
         return std::function<void()>([pts] {
           (void)handpose::fit_plane_ransac(*pts, {.distance_threshold = 0.01, .seed = 1});
         });
-      }));
+      });
     }
-    curves.push_back(ransac);
+    curves.push_back(measure("ransac", "fit_plane_ransac, frame points", reps, ransac));
+
+    // KdTree construction (nanoflann's index, built at the first query) over the same frames,
+    // in the sensor's row order: ICP builds it once per target, so icp_target includes it
+    // whenever a query leaves the ICP grid's reach.
+    std::vector<Setup> kdtree;
+    for (const auto& [w, h] : sizes) {
+      kdtree.push_back([w = w, h = h](double& n, double& input_mb) {
+        auto pts = std::make_shared<Cloud>(frame_points(w, h));
+        n = static_cast<double>(pts->size());
+        input_mb = mb(pts->size());
+        return std::function<void()>([pts] {
+          const handpose::KdTree tree(*pts);
+          (void)tree.nearest(pts->front());
+        });
+      });
+    }
+    curves.push_back(measure("kdtree", "KdTree build, frame points", reps, kdtree));
 
     // DBSCAN (eps 10 mm, minPts 10) on blobs and noise at the density of the 20k benchmark:
     // the blobs' sigma and the noise cube grow with the cube root of n.
     const std::vector<std::size_t> dbscan_sizes =
         quick ? std::vector<std::size_t>{5000, 20000}
               : std::vector<std::size_t>{5000, 20000, 100000, 300000, 1000000};
-    Curve dbscan{"dbscan", "cluster_dbscan, points", {}};
+    std::vector<Setup> dbscan;
     for (const auto total : dbscan_sizes) {
-      dbscan.points.push_back(measure(reps, [total](double& n, double& input_mb) {
+      dbscan.push_back([total](double& n, double& input_mb) {
         const double s = std::cbrt(static_cast<double>(total) / 20000.0);
         auto pts =
             std::make_shared<Cloud>(ht::blobs(3, total * 3 / 10, 3, 0.02 * s, total / 10, 0.3 * s));
@@ -218,18 +320,18 @@ int main(int argc, char** argv) {
         return std::function<void()>([pts, ws] {
           (void)handpose::cluster_dbscan(*pts, {.eps = 0.01, .min_points = 10}, *ws);
         });
-      }));
+      });
     }
-    curves.push_back(dbscan);
+    curves.push_back(measure("dbscan", "cluster_dbscan, points", reps, dbscan));
 
     // A whole tracking frame of `static` (palm, gun, fist) at QVGA, VGA and SXGA: each run is
     // the next frame after the estimator has found the hand.
     const std::vector<std::pair<int, int>> cams =
         quick ? std::vector<std::pair<int, int>>{{320, 240}}
               : std::vector<std::pair<int, int>>{{320, 240}, {640, 480}, {1280, 1024}};
-    Curve frame{"frame", "HandPoseEstimator::process, tracking frame pixels", {}};
+    std::vector<Setup> frame;
     for (const auto& [w, h] : cams) {
-      frame.points.push_back(measure(reps, [w = w, h = h](double& n, double& input_mb) {
+      frame.push_back([w = w, h = h](double& n, double& input_mb) {
         hs::SequenceParams sp;
         sp.seed = 1;
         sp.camera.width = w;
@@ -257,9 +359,10 @@ int main(int argc, char** argv) {
           (void)est->process((*frames)[*next]);
           *next = *next + 1 < frames->size() ? *next + 1 : 1;
         });
-      }));
+      });
     }
-    curves.push_back(frame);
+    curves.push_back(
+        measure("frame", "HandPoseEstimator::process, tracking frame pixels", reps, frame));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "scaling: %s\n", e.what());
     return 1;
@@ -273,6 +376,19 @@ int main(int argc, char** argv) {
     }
     std::printf("%-11s growth: time ~ n^%.2f\n", c.name.c_str(), growth(c.points));
   }
+  std::printf("\nneighbouring sizes (median of the per-round ratios) against n log n:\n");
+  bool all_within = true;
+  for (const auto& c : curves) {
+    for (std::size_t i = 0; i < c.pairs.size(); ++i) {
+      const Pair& q = c.pairs[i];
+      const bool within = q.ratio <= q.nlogn;
+      all_within = all_within && within;
+      std::printf("%-11s %10.0f -> %-10.0f %6.2fx  (n log n %5.2fx)  %s\n", c.name.c_str(),
+                  c.points[i].n, c.points[i + 1].n, q.ratio, q.nlogn,
+                  within ? "within" : "grows faster");
+    }
+  }
+  std::printf("every neighbouring pair within n log n: %s\n", all_within ? "yes" : "no");
   for (const auto& c : curves) {
     namespace ex = handpose::examples;
     ex::Series t{"time [ms]", {}, {}}, m{"extra memory [MB]", {}, {}};
@@ -305,6 +421,12 @@ int main(int argc, char** argv) {
         const auto& p = c.points[i];
         out << (i ? ", " : "") << "{\"n\": " << p.n << ", \"median_ms\": " << p.ms
             << ", \"extra_mb\": " << p.extra_mb << ", \"input_mb\": " << p.input_mb << "}";
+      }
+      out << "], \"pairs\": [";
+      for (std::size_t i = 0; i < c.pairs.size(); ++i) {
+        out << (i ? ", " : "") << "{\"from\": " << c.points[i].n
+            << ", \"to\": " << c.points[i + 1].n << ", \"ratio\": " << c.pairs[i].ratio
+            << ", \"nlogn\": " << c.pairs[i].nlogn << "}";
       }
       out << "]}" << (k + 1 < curves.size() ? "," : "") << "\n";
     }

@@ -75,10 +75,18 @@ class KdTree {
   /// The nearest indexed point, or nothing for an empty tree or a non-finite query.
   template <class Derived>
   [[nodiscard]] std::optional<Neighbor> nearest(const Eigen::MatrixBase<Derived>& query) const {
-    std::array<Neighbor, 1> out;
-    if (knn(query, out) == 0)
+    const auto q = to_query(query);
+    if (!q || empty())
       return std::nullopt;
-    return out[0];
+    std::uint32_t idx = 0;
+    scalar dist = 0;
+    nanoflann::KNNResultSet<scalar, std::uint32_t, std::size_t> result(1);
+    result.init(&idx, &dist);
+    impl_->index().findNeighbors(result, q->data(), detail::nanoflann_search_params());
+    if (result.size() == 0)
+      return std::nullopt;
+    const std::uint32_t id = impl_->ids[idx];
+    return Neighbor{id, squared_distance_to(*q, id)};
   }
 
   /// The nearest indexed point at a distance <= max_distance [m], or nothing.
