@@ -150,6 +150,30 @@ TEST_CASE("remove_planes on an index subset keeps its order; bad input", "[segme
   CHECK(std::is_sorted(r.remaining.rbegin(), r.remaining.rend()));  // the input's order
   CHECK(share_remaining(r.remaining, ht::Part::hand) > 0.99);
 
+  // `remaining` is exactly the finite input without the planes' inliers, in the input's order:
+  // ascending input (planes taken out by merging) and descending (through a mask) alike.
+  const auto expected = [&](const handpose::PlaneRemoval& removal,
+                            const std::vector<std::uint32_t>& input) {
+    std::vector<std::uint8_t> on_plane(s.points.size(), 0);
+    for (const auto& plane : removal.planes) {
+      for (const std::uint32_t i : plane.inliers)
+        on_plane[i] = 1;
+    }
+    std::vector<std::uint32_t> out;
+    for (const std::uint32_t i : input) {
+      if (handpose::is_finite_point(s.points[i]) && on_plane[i] == 0)
+        out.push_back(i);
+    }
+    return out;
+  };
+  CHECK(r.remaining == expected(r, idx));
+  std::vector<std::uint32_t> ascending(idx.rbegin(), idx.rend());
+  const auto whole = remove_planes(s.points, {.ransac = {.distance_threshold = 0.025}});
+  REQUIRE(whole.planes.size() == 2);
+  CHECK(whole.remaining == expected(whole, ascending));
+  const auto sub = remove_planes(s.points, ascending, {.ransac = {.distance_threshold = 0.025}});
+  CHECK(sub.remaining == expected(sub, ascending));
+
   const std::vector<Eigen::Vector3f> empty;
   CHECK(remove_planes(empty).status == Status::too_few_points);
   CHECK_THROWS_WITH(remove_planes(empty, {.max_planes = -1}), Contains("max_planes"));

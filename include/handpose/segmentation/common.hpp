@@ -90,14 +90,21 @@ struct FiniteInput {
                                   ": clouds of more than 2^32 - 1 points are not supported");
     }
     input_size = n;
-    ids.clear();
     positions.clear();
-    ids.reserve(n);
+    // Every index is written and the count advances past the finite ones: no branch on the
+    // holes of a depth image, which come and go at random along its rows.
+    if (ids.size() < n)
+      ids.resize(n);
+    std::uint32_t* out = ids.data();
+    std::size_t k = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      if (is_finite_point(point_at(cloud, i)))
-        ids.push_back(static_cast<std::uint32_t>(i));
+      const auto q = point_at(cloud, i);
+      out[k] = static_cast<std::uint32_t>(i);
+      const auto x = q[0] - q[0], y = q[1] - q[1], z = q[2] - q[2];  // 0 unless NaN or inf
+      k += (x == 0) & (y == 0) & (z == 0);
     }
-    skipped_nonfinite = n - ids.size();
+    ids.resize(k);
+    skipped_nonfinite = n - k;
   }
 
   /// The finite points of cloud[indices].

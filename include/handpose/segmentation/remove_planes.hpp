@@ -117,6 +117,9 @@ void remove_planes_into(const Cloud& cloud, FiniteInput& in, const RemovePlanesP
        static_cast<std::size_t>(std::ceil(p.min_share * static_cast<double>(finite))), 3});
   std::vector<std::uint32_t>& remaining = out.remaining;
   remaining.swap(in.ids);
+  // A whole cloud's remaining points are ascending, as every plane's inliers are: each plane
+  // is taken out by one merge. Indices in another order go through a mask.
+  const bool ascending = std::is_sorted(remaining.begin(), remaining.end());
   bool marked = false;
   for (int k = 0; k < p.max_planes && remaining.size() >= needed; ++k) {
     PlaneRansacParams rp = p.ransac;
@@ -134,12 +137,24 @@ void remove_planes_into(const Cloud& cloud, FiniteInput& in, const RemovePlanesP
       spare.push_back(std::move(fit.inliers));
       break;
     }
-    if (!marked)
-      removed.assign(point_count(cloud), 0);
-    marked = true;
-    for (const std::uint32_t i : fit.inliers)
-      removed[i] = 1;
-    std::erase_if(remaining, [&](std::uint32_t i) { return removed[i] != 0; });
+    if (ascending) {
+      const std::vector<std::uint32_t>& drop = fit.inliers;
+      std::size_t kept = 0, j = 0;
+      for (const std::uint32_t i : remaining) {
+        while (j < drop.size() && drop[j] < i)
+          ++j;
+        remaining[kept] = i;
+        kept += j < drop.size() && drop[j] == i ? 0 : 1;
+      }
+      remaining.resize(kept);
+    } else {
+      if (!marked)
+        removed.assign(point_count(cloud), 0);
+      marked = true;
+      for (const std::uint32_t i : fit.inliers)
+        removed[i] = 1;
+      std::erase_if(remaining, [&](std::uint32_t i) { return removed[i] != 0; });
+    }
     out.planes.push_back(std::move(fit));
   }
 }
