@@ -329,19 +329,21 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
                    const Eigen::Vector4d& h, double thr, int num_threads,
                    std::vector<std::uint32_t>& inliers, double& sum_d2, std::size_t& nonfinite) {
   const std::size_t blocks = (in.n + plane_block - 1) / plane_block;
-  // One worker appends to `inliers` itself (reserved, so only the pages written are ever
-  // touched: a fresh page costs more than the test); several fill a vector per block.
+  // One worker writes to `inliers` itself; several fill a vector per block. Every point's
+  // index is written at the next free place and the count advances past the inliers (no
+  // branch per point), so the output is sized for all points first: a recycled buffer
+  // (remove_planes passes the last frame's) is only filled up, not paged in afresh.
   const bool direct = worker_count(num_threads) == 1 || blocks == 1;
   struct Part {
     std::vector<std::uint32_t> own;
-    std::vector<std::uint32_t>* out = nullptr;
+    std::uint32_t* out = nullptr;
+    std::size_t count = 0;
     double d2 = 0.0;
     std::size_t bad = 0;
   };
   std::vector<Part> parts(blocks);
-  inliers.clear();
-  if (direct)
-    inliers.reserve(in.n);
+  if (direct && inliers.size() < in.n)
+    inliers.resize(in.n);
   struct Block {
     const PlaneInput<Cloud>* in;
     const Eigen::Vector3d* ref;
@@ -353,6 +355,7 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
                     const float* Z) {
       alignas(16) std::int32_t M[plane_chunk];
       alignas(16) float D[plane_chunk];
+      alignas(16) double D2[plane_chunk];
       i4 bad{};
       i4 near_any{};
       const f4 tiny = f4{} + 1e-6f;
@@ -375,24 +378,32 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
       part->bad +=
           static_cast<std::size_t>(bad[0] + bad[1] + bad[2] + bad[3]) - (plane_chunk - len);
       const bool near = (near_any[0] | near_any[1] | near_any[2] | near_any[3]) != 0;
-      std::vector<std::uint32_t>& out = *part->out;
-      double d2 = 0.0;
-      for (std::size_t j = 0; j < len; ++j) {
-        bool inside = M[j] != 0;
-        double dj = D[j];
-        if (near) [[unlikely]] {
+      if (near) [[unlikely]] {
+        for (std::size_t j = 0; j < len; ++j) {
           const float ad = std::abs(D[j]);
           if (std::abs(ad - static_cast<float>(thr)) <=
               1e-6f * (1.0f + std::abs(X[j]) + std::abs(Y[j]) + std::abs(Z[j]))) {
-            dj = h->template head<3>().dot(in->point(c0 + j) - *ref) + (*h)[3];
-            inside = std::abs(dj) <= thr;
+            const double dj = h->template head<3>().dot(in->point(c0 + j) - *ref) + (*h)[3];
+            M[j] = std::abs(dj) <= thr ? -1 : 0;
+            D2[j] = dj * dj;
+          } else {
+            D2[j] = static_cast<double>(D[j]) * D[j];
           }
         }
-        if (inside) {  // inliers come in runs (a wall is many neighbouring pixels)
-          out.push_back(in->id(c0 + j));
-          d2 += dj * dj;
-        }
+      } else {
+        for (std::size_t j = 0; j < len; ++j)
+          D2[j] = static_cast<double>(D[j]) * D[j];
       }
+      std::uint32_t* out = part->out;
+      std::size_t k = part->count;
+      double d2 = 0.0;
+      for (std::size_t j = 0; j < len; ++j) {
+        const bool inside = M[j] != 0;
+        out[k] = in->id(c0 + j);
+        k += inside ? 1 : 0;
+        d2 += inside ? D2[j] : 0.0;
+      }
+      part->count = k;
       part->d2 += d2;
     }
     void finish() {}
@@ -400,23 +411,32 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
   const auto f = [&](int i) { return f4{} + static_cast<float>(h[i]); };
   for_each_chunk(in, ref, num_threads, [&](std::size_t b, std::size_t first, std::size_t last) {
     Part& part = parts[b];
-    part.out = direct ? &inliers : &part.own;
-    if (!direct)
-      part.own.reserve(last - first);
+    if (direct) {
+      part.out = inliers.data();
+      part.count = b == 0 ? 0 : parts[b - 1].count;  // one worker runs the blocks in order
+    } else {
+      part.own.resize(last - first);
+      part.out = part.own.data();
+    }
     return Block{&in,  &ref, &h,   thr,  &parts[b],
                  f(0), f(1), f(2), f(3), f4{} + static_cast<float>(thr)};
   });
   sum_d2 = 0.0;
   nonfinite = 0;
-  if (!direct) {
+  if (direct) {
+    inliers.resize(blocks == 0 ? 0 : parts.back().count);
+  } else {
     std::size_t total = 0;
     for (const auto& p : parts)
-      total += p.own.size();
-    inliers.reserve(total);
+      total += p.count;
+    inliers.resize(total);
+    std::size_t at = 0;
+    for (const auto& p : parts) {
+      std::copy_n(p.own.begin(), p.count, inliers.begin() + static_cast<std::ptrdiff_t>(at));
+      at += p.count;
+    }
   }
   for (const auto& p : parts) {
-    if (!direct)
-      inliers.insert(inliers.end(), p.own.begin(), p.own.end());
     sum_d2 += p.d2;
     nonfinite += p.bad;
   }
