@@ -5,6 +5,7 @@ set(HANDPOSE_REAL_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/real" CACHE PAT
     "Real sensor data (../shared/data/real beside the clone)")
 
 add_executable(handpose_tests
+  core/parallel_test.cpp
   core/random_test.cpp
   cloud/concept_test.cpp
   search/kdtree_test.cpp

@@ -113,15 +113,18 @@ TEST_CASE("icp composes with the initial guess", "[icp]") {
 }
 
 TEST_CASE("icp results do not depend on the thread count", "[icp][determinism][threads]") {
-  // A model large enough to be split across threads (smaller ones run on the calling thread).
-  const SurfacePair s = hand_pair(5, 10 * deg, 0.02, 20000, 40000);
-  const KdTree tree(s.data);
-  const auto one = icp(s.model, tree, {.num_threads = 1});
-  for (const int threads : {2, 3, 0}) {
-    const auto many = icp(s.model, tree, {.num_threads = threads});
-    CHECK(many.T_target_source.matrix() == one.T_target_source.matrix());
-    CHECK(many.rmse == one.rmse);
-    CHECK(many.iterations == one.iterations);
+  // Models of 2,048 points and more are split across threads (smaller ones run on the
+  // calling thread): a hand-sized one and a large one.
+  for (const std::size_t points : {std::size_t{3000}, std::size_t{20000}}) {
+    const SurfacePair s = hand_pair(5, 10 * deg, 0.02, points, 40000);
+    const KdTree tree(s.data);
+    const auto one = icp(s.model, tree, {.num_threads = 1});
+    for (const int threads : {2, 3, 0}) {
+      const auto many = icp(s.model, tree, {.num_threads = threads});
+      CHECK(many.T_target_source.matrix() == one.T_target_source.matrix());
+      CHECK(many.rmse == one.rmse);
+      CHECK(many.iterations == one.iterations);
+    }
   }
 }
 

@@ -292,10 +292,10 @@ class IcpEngine {
     const double max_d = p.max_correspondence_distance;
     const float max_d2 = std::isfinite(max_d) ? static_cast<float>(max_d * max_d * (1.0 + 1e-6))
                                               : std::numeric_limits<float>::infinity();
-    // Threads are spawned per pass: for a small model that costs more than the pass (3,000
-    // points: 12 ms with two threads against 10 ms with one), so it runs on this thread. The
-    // result is the same for every thread count either way.
-    const int threads = n >= parallel_min_points ? p.num_threads : 1;
+    // The helper threads are made once for the run and sleep between passes (spawned per
+    // pass, two threads took 12 ms on a 3,000-point model against 10 ms on one); a model of
+    // a few blocks runs on this thread. The result is the same for every thread count.
+    ThreadTeam team(n >= parallel_min_points ? worker_count(p.num_threads) : 1);
     Eigen::Isometry3d T = initial;
     double previous_rmse = std::numeric_limits<double>::quiet_NaN();
     double previous_motion = std::numeric_limits<double>::infinity();
@@ -312,7 +312,7 @@ class IcpEngine {
       // 1. Correspondences at T (in parallel over fixed blocks; per-point outputs only).
       const Eigen::Matrix3d A = T.linear();
       const Eigen::Vector3d b = T * model.centroid - grid_.origin();
-      for_each_block(n, 512, threads, [&](std::size_t first, std::size_t last, std::size_t) {
+      team.for_each_block(n, 512, [&](std::size_t first, std::size_t last, std::size_t) {
         for (std::size_t i = first; i < last; ++i) {
           // A point with no match of its own borrows its predecessor's (points are in Morton
           // order, so it is a near one): any real point bounds the search.
@@ -489,7 +489,7 @@ class IcpEngine {
 
   static constexpr std::size_t max_spare_bytes = std::size_t{64}
                                                  << 20;  // a grid over about 400k target points
-  static constexpr std::size_t parallel_min_points = 16384;
+  static constexpr std::size_t parallel_min_points = 2048;
 
   const KdTree<Data>* tree_;
   NnGrid grid_;
