@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
+#include <cstddef>
 #include <cstdint>
 #include <mutex>
-#include <cstddef>
 #include <thread>
 #include <vector>
 
@@ -20,41 +20,11 @@ namespace handpose::detail {
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
-/// Calls fn(first, last, block) for the fixed-size blocks of [0, n). Blocks never depend on
-/// num_threads, so a caller that writes one partial result per block and reduces them in
-/// block order gets the same bits with 1 thread or 16. Workers take the next block as they
-/// finish one (blocks of uneven cost, such as ICP restarts that converge early, keep every
-/// worker busy). fn must not throw (an exception that leaves a std::jthread terminates the
-/// program). Threads are created per call and joined before it returns; with one worker
-/// nothing is spawned.
-template <class Fn>
-void for_each_block(std::size_t n, std::size_t block_size, int num_threads, const Fn& fn) {
-  if (n == 0)
-    return;
-  const std::size_t blocks = (n + block_size - 1) / block_size;
-  const std::size_t workers = std::min(worker_count(num_threads), blocks);
-  if (workers <= 1) {
-    for (std::size_t b = 0; b < blocks; ++b)
-      fn(b * block_size, std::min(n, (b + 1) * block_size), b);
-    return;
-  }
-  std::atomic<std::size_t> next{0};
-  const auto run = [&] {
-    for (std::size_t b; (b = next.fetch_add(1, std::memory_order_relaxed)) < blocks;)
-      fn(b * block_size, std::min(n, (b + 1) * block_size), b);
-  };
-  std::vector<std::jthread> pool;
-  pool.reserve(workers - 1);
-  for (std::size_t w = 1; w < workers; ++w)
-    pool.emplace_back(run);
-  run();
-}  // std::jthread joins on destruction
-
 /// Workers kept for a run of many short parallel loops (an ICP's passes: spawning threads for
-/// each pass of a few thousand points costs more than the pass). for_each_block() as above,
-/// with the same fixed blocks and results; the helpers sleep between loops and the calling
-/// thread works too, so a helper that wakes late only leaves it more blocks. One loop at a
-/// time, from the thread that made the team.
+/// each pass of a few thousand points costs more than the pass), with the fixed blocks and
+/// results of for_each_block() below, which makes a team for one loop; the helpers sleep between
+/// loops and the calling thread works too, so a helper that wakes late only leaves it more blocks.
+/// One loop at a time, from the thread that made the team.
 class ThreadTeam {
  public:
   explicit ThreadTeam(std::size_t workers) {
@@ -138,5 +108,19 @@ class ThreadTeam {
   bool stop_ = false;
   std::vector<std::jthread> helpers_;  // last: joined before the members they use go
 };
+
+/// Calls fn(first, last, block) for the fixed-size blocks of [0, n). Blocks never depend on
+/// num_threads, so a caller that writes one partial result per block and reduces them in
+/// block order gets the same bits with 1 thread or 16. Workers take the next block as they
+/// finish one (blocks of uneven cost, such as ICP restarts that converge early, keep every
+/// worker busy). fn must not throw (an exception that leaves a std::jthread terminates the
+/// program). A team of threads is made for the call and joined before it returns; with one
+/// worker nothing is spawned.
+template <class Fn>
+void for_each_block(std::size_t n, std::size_t block_size, int num_threads, const Fn& fn) {
+  const std::size_t blocks = n == 0 ? 0 : (n + block_size - 1) / block_size;
+  ThreadTeam team(std::min(worker_count(num_threads), blocks));
+  team.for_each_block(n, block_size, fn);
+}
 
 }  // namespace handpose::detail
