@@ -120,7 +120,23 @@ void BM_PlainRansacLoop1000(benchmark::State& state) {
 BENCHMARK(BM_PlainRansacLoop1000)->Unit(benchmark::kMillisecond);
 
 // Background removal: the wall and the table peeled off.
+// Frame after frame: one PlaneWorkspace reused, as HandPoseEstimator does.
 void BM_RemovePlanes(benchmark::State& state) {
+  const auto& s = scene();
+  handpose::RemovePlanesParams p;
+  p.ransac = {.distance_threshold = threshold, .seed = 1};
+  handpose::PlaneWorkspace workspace;
+  for (auto _ : state) {
+    const auto& r = handpose::remove_planes(s.points, p, workspace);
+    benchmark::DoNotOptimize(r.remaining.data());
+  }
+  state.counters["planes"] = static_cast<double>(workspace.result.planes.size());
+  state.counters["remaining"] = static_cast<double>(workspace.result.remaining.size());
+}
+BENCHMARK(BM_RemovePlanes)->Unit(benchmark::kMillisecond);
+
+// A one-off call: every buffer allocated (and page-faulted in) afresh.
+void BM_RemovePlanesFresh(benchmark::State& state) {
   const auto& s = scene();
   handpose::RemovePlanesParams p;
   p.ransac = {.distance_threshold = threshold, .seed = 1};
@@ -132,7 +148,7 @@ void BM_RemovePlanes(benchmark::State& state) {
   state.counters["planes"] = static_cast<double>(r.planes.size());
   state.counters["remaining"] = static_cast<double>(r.remaining.size());
 }
-BENCHMARK(BM_RemovePlanes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RemovePlanesFresh)->Unit(benchmark::kMillisecond);
 
 // --- Clustering --------------------------------------------------------------------------
 

@@ -329,21 +329,20 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
                    const Eigen::Vector4d& h, double thr, int num_threads,
                    std::vector<std::uint32_t>& inliers, double& sum_d2, std::size_t& nonfinite) {
   const std::size_t blocks = (in.n + plane_block - 1) / plane_block;
-  // One worker writes to `inliers` itself; several fill a vector per block. Every point's
-  // index is written at the next free place and the count advances past the inliers (no
-  // branch per point), so the output is sized for all points first: a recycled buffer
-  // (remove_planes passes the last frame's) is only filled up, not paged in afresh.
+  // One worker appends to `inliers` itself (reserved, so only the pages written are ever
+  // touched: a fresh page costs more than the test); several fill a vector per block. Each
+  // chunk's inliers are gathered without a branch per point, then appended at once.
   const bool direct = worker_count(num_threads) == 1 || blocks == 1;
   struct Part {
     std::vector<std::uint32_t> own;
-    std::uint32_t* out = nullptr;
-    std::size_t count = 0;
+    std::vector<std::uint32_t>* out = nullptr;
     double d2 = 0.0;
     std::size_t bad = 0;
   };
   std::vector<Part> parts(blocks);
-  if (direct && inliers.size() < in.n)
-    inliers.resize(in.n);
+  inliers.clear();
+  if (direct)
+    inliers.reserve(in.n);
   struct Block {
     const PlaneInput<Cloud>* in;
     const Eigen::Vector3d* ref;
@@ -394,16 +393,16 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
         for (std::size_t j = 0; j < len; ++j)
           D2[j] = static_cast<double>(D[j]) * D[j];
       }
-      std::uint32_t* out = part->out;
-      std::size_t k = part->count;
+      alignas(16) std::uint32_t ids[plane_chunk];
+      std::size_t k = 0;
       double d2 = 0.0;
       for (std::size_t j = 0; j < len; ++j) {
         const bool inside = M[j] != 0;
-        out[k] = in->id(c0 + j);
+        ids[k] = in->id(c0 + j);
         k += inside ? 1 : 0;
         d2 += inside ? D2[j] : 0.0;
       }
-      part->count = k;
+      part->out->insert(part->out->end(), ids, ids + k);  // within the reserved capacity
       part->d2 += d2;
     }
     void finish() {}
@@ -411,30 +410,21 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
   const auto f = [&](int i) { return f4{} + static_cast<float>(h[i]); };
   for_each_chunk(in, ref, num_threads, [&](std::size_t b, std::size_t first, std::size_t last) {
     Part& part = parts[b];
-    if (direct) {
-      part.out = inliers.data();
-      part.count = b == 0 ? 0 : parts[b - 1].count;  // one worker runs the blocks in order
-    } else {
-      part.own.resize(last - first);
-      part.out = part.own.data();
-    }
+    part.out = direct ? &inliers : &part.own;
+    if (!direct)
+      part.own.reserve(last - first);
     return Block{&in,  &ref, &h,   thr,  &parts[b],
                  f(0), f(1), f(2), f(3), f4{} + static_cast<float>(thr)};
   });
   sum_d2 = 0.0;
   nonfinite = 0;
-  if (direct) {
-    inliers.resize(blocks == 0 ? 0 : parts.back().count);
-  } else {
+  if (!direct) {
     std::size_t total = 0;
     for (const auto& p : parts)
-      total += p.count;
-    inliers.resize(total);
-    std::size_t at = 0;
-    for (const auto& p : parts) {
-      std::copy_n(p.own.begin(), p.count, inliers.begin() + static_cast<std::ptrdiff_t>(at));
-      at += p.count;
-    }
+      total += p.own.size();
+    inliers.reserve(total);
+    for (const auto& p : parts)
+      inliers.insert(inliers.end(), p.own.begin(), p.own.end());
   }
   for (const auto& p : parts) {
     sum_d2 += p.d2;
