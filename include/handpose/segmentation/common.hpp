@@ -69,6 +69,24 @@ struct Clustering {
 
 namespace detail {
 
+/// Most points append_kept() takes at once.
+inline constexpr std::size_t kept_chunk = 64;
+
+/// Appends id(j) for every j in [0, len) with keep(j) (len <= kept_chunk) without a branch per
+/// point: every id is written to a stack array at the next free place, and the count advances
+/// only past the kept ones; then they are appended at once (into reserved capacity, only the
+/// pages written are touched). keep is called once per j, in order.
+template <class Id, class Keep>
+void append_kept(std::vector<std::uint32_t>& out, std::size_t len, Id&& id, Keep&& keep) {
+  std::uint32_t buf[kept_chunk];
+  std::size_t k = 0;
+  for (std::size_t j = 0; j < len; ++j) {
+    buf[k] = static_cast<std::uint32_t>(id(j));
+    k += keep(j) ? 1 : 0;
+  }
+  out.insert(out.end(), buf, buf + k);
+}
+
 /// The finite points of an input (a whole cloud, or cloud[indices]) as cloud indices, with
 /// their positions in the input; checks the indices.
 struct FiniteInput {
@@ -76,6 +94,7 @@ struct FiniteInput {
   std::vector<std::uint32_t> positions;  ///< its position in the input (empty: = ids)
   std::size_t input_size = 0;
   std::size_t skipped_nonfinite = 0;
+  bool ascending = true;  ///< ids ascend (always for a whole cloud)
 
   [[nodiscard]] std::uint32_t position(std::size_t k) const {
     return positions.empty() ? ids[k] : positions[k];
@@ -90,21 +109,21 @@ struct FiniteInput {
                                   ": clouds of more than 2^32 - 1 points are not supported");
     }
     input_size = n;
+    ascending = true;
     positions.clear();
-    // Every index is written and the count advances past the finite ones: no branch on the
-    // holes of a depth image, which come and go at random along its rows.
-    if (ids.size() < n)
-      ids.resize(n);
-    std::uint32_t* out = ids.data();
-    std::size_t k = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto q = point_at(cloud, i);
-      out[k] = static_cast<std::uint32_t>(i);
-      const auto x = q[0] - q[0], y = q[1] - q[1], z = q[2] - q[2];  // 0 unless NaN or inf
-      k += (x == 0) & (y == 0) & (z == 0);
+    ids.clear();
+    ids.reserve(n);
+    // No branch on the holes of a depth image, which come and go at random along its rows.
+    for (std::size_t c0 = 0; c0 < n; c0 += kept_chunk) {
+      append_kept(
+          ids, std::min(kept_chunk, n - c0), [&](std::size_t j) { return c0 + j; },
+          [&](std::size_t j) {
+            const auto q = point_at(cloud, c0 + j);
+            const auto x = q[0] - q[0], y = q[1] - q[1], z = q[2] - q[2];  // 0 unless NaN or inf
+            return (x == 0) & (y == 0) & (z == 0);
+          });
     }
-    ids.resize(k);
-    skipped_nonfinite = n - k;
+    skipped_nonfinite = n - ids.size();
   }
 
   /// The finite points of cloud[indices].
@@ -122,6 +141,7 @@ struct FiniteInput {
       }
     }
     input_size = indices.size();
+    ascending = std::is_sorted(indices.begin(), indices.end());
     ids.clear();
     positions.clear();
     ids.reserve(indices.size());

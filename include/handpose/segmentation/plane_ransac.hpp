@@ -190,6 +190,7 @@ inline constexpr std::size_t plane_block = 16384;  // points per block of a pass
 // Point evaluations a batch of hypotheses must hold before it is scored on several threads.
 inline constexpr double parallel_min_work = 2.0 * 1024 * 1024;
 inline constexpr std::size_t plane_chunk = 64;  // points read into float arrays at once
+static_assert(plane_chunk <= kept_chunk, "a chunk's inliers go through append_kept");
 
 /// Reads the input 64 points at a time into float arrays relative to ref (NaN for holes and
 /// for the padding of a short last chunk) and calls fn(first, len, X, Y, Z) on each, over
@@ -393,16 +394,14 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
         for (std::size_t j = 0; j < len; ++j)
           D2[j] = static_cast<double>(D[j]) * D[j];
       }
-      alignas(16) std::uint32_t ids[plane_chunk];
-      std::size_t k = 0;
       double d2 = 0.0;
-      for (std::size_t j = 0; j < len; ++j) {
-        const bool inside = M[j] != 0;
-        ids[k] = in->id(c0 + j);
-        k += inside ? 1 : 0;
-        d2 += inside ? D2[j] : 0.0;
-      }
-      part->out->insert(part->out->end(), ids, ids + k);  // within the reserved capacity
+      append_kept(
+          *part->out, len, [&](std::size_t j) { return in->id(c0 + j); },
+          [&](std::size_t j) {
+            const bool inside = M[j] != 0;
+            d2 += inside ? D2[j] : 0.0;
+            return inside;
+          });
       part->d2 += d2;
     }
     void finish() {}

@@ -119,7 +119,7 @@ void remove_planes_into(const Cloud& cloud, FiniteInput& in, const RemovePlanesP
   remaining.swap(in.ids);
   // A whole cloud's remaining points are ascending, as every plane's inliers are: each plane
   // is taken out by one merge. Indices in another order go through a mask.
-  const bool ascending = std::is_sorted(remaining.begin(), remaining.end());
+  const bool ascending = in.ascending;
   bool marked = false;
   for (int k = 0; k < p.max_planes && remaining.size() >= needed; ++k) {
     PlaneRansacParams rp = p.ransac;
