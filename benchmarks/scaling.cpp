@@ -273,35 +273,32 @@ int main(int argc, char** argv) {
         quick ? std::vector<std::pair<int, int>>{{128, 96}, {320, 240}}
               : std::vector<std::pair<int, int>>{{128, 96},  {160, 120}, {320, 240},
                                                  {640, 480}, {960, 720}, {1280, 960}};
-    std::vector<Setup> ransac;
-    for (const auto& [w, h] : sizes) {
-      ransac.push_back([w = w, h = h](double& n, double& input_mb) {
-        auto pts = std::make_shared<Cloud>(frame_points(w, h));
-        n = static_cast<double>(pts->size());
-        input_mb = mb(pts->size());
-        return std::function<void()>([pts] {
-          (void)handpose::fit_plane_ransac(*pts, {.distance_threshold = 0.01, .seed = 1});
+    // The frames at every size, each timed on `run` (made once per size, in the child).
+    const auto on_frames = [&](void (*run)(const Cloud&)) {
+      std::vector<Setup> out;
+      for (const auto& [w, h] : sizes) {
+        out.push_back([w = w, h = h, run](double& n, double& input_mb) {
+          auto pts = std::make_shared<Cloud>(frame_points(w, h));
+          n = static_cast<double>(pts->size());
+          input_mb = mb(pts->size());
+          return std::function<void()>([pts, run] { run(*pts); });
         });
-      });
-    }
-    curves.push_back(measure("ransac", "fit_plane_ransac, frame points", reps, ransac));
+      }
+      return out;
+    };
+    curves.push_back(
+        measure("ransac", "fit_plane_ransac, frame points", reps, on_frames([](const Cloud& pts) {
+                  (void)handpose::fit_plane_ransac(pts, {.distance_threshold = 0.01, .seed = 1});
+                })));
 
     // KdTree construction (nanoflann's index, built at the first query) over the same frames,
     // in the sensor's row order: ICP builds it once per target, so icp_target includes it
     // whenever a query leaves the ICP grid's reach.
-    std::vector<Setup> kdtree;
-    for (const auto& [w, h] : sizes) {
-      kdtree.push_back([w = w, h = h](double& n, double& input_mb) {
-        auto pts = std::make_shared<Cloud>(frame_points(w, h));
-        n = static_cast<double>(pts->size());
-        input_mb = mb(pts->size());
-        return std::function<void()>([pts] {
-          const handpose::KdTree tree(*pts);
-          (void)tree.nearest(pts->front());
-        });
-      });
-    }
-    curves.push_back(measure("kdtree", "KdTree build, frame points", reps, kdtree));
+    curves.push_back(
+        measure("kdtree", "KdTree build, frame points", reps, on_frames([](const Cloud& pts) {
+                  const handpose::KdTree tree(pts);
+                  (void)tree.nearest(pts.front());
+                })));
 
     // DBSCAN (eps 10 mm, minPts 10) on blobs and noise at the density of the 20k benchmark:
     // the blobs' sigma and the noise cube grow with the cube root of n.
