@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Copyright (c) 2026 the handpose authors
+#include <algorithm>
 #include <atomic>
 #include <cstddef>
 #include <vector>
@@ -53,31 +54,29 @@ TEST_CASE("for_each_block and ThreadTeam visit every fixed block once", "[core][
   }
 }
 
-TEST_CASE("a ThreadTeam runs many loops in a row and sums like one thread", "[core][threads]") {
+TEST_CASE("a ThreadTeam runs many loops in a row, each on the last one's writes",
+          "[core][threads]") {
   // An ICP run is 30 or more loops on one team: each loop must see the last one's writes and
-  // finish all its blocks before the next starts.
+  // finish all its blocks before the next starts. Every loop adds one to each value it finds,
+  // so a block run twice, skipped, or run before the last loop's write to it shows in the sums.
   ThreadTeam team(3);
-  std::vector<double> values(4000, 1.0);
+  std::vector<double> values(4000, 0.0);
   std::vector<double> partial(8);
-  double expected = 4000.0;
-  for (int loop = 0; loop < 500; ++loop) {
+  for (int loop = 1; loop <= 500; ++loop) {
     team.for_each_block(values.size(), 512, [&](std::size_t f, std::size_t l, std::size_t b) {
       double s = 0.0;
       for (std::size_t i = f; i < l; ++i) {
-        values[i] *= 1.5;
+        values[i] += 1.0;
         s += values[i];
       }
       partial[b] = s;
     });
-    double total = 0.0;
-    for (const double s : partial)
-      total += s;  // block order: the same bits as one thread
-    expected *= 1.5;
-    REQUIRE(total == expected);
-    for (auto& v : values)
-      v = 1.0;
-    expected = 4000.0;
+    for (std::size_t b = 0; b < partial.size(); ++b) {
+      const double len = static_cast<double>(std::min<std::size_t>(512, 4000 - b * 512));
+      REQUIRE(partial[b] == len * loop);  // integers: exact in double
+    }
   }
+  CHECK(std::all_of(values.begin(), values.end(), [](double v) { return v == 500.0; }));
   std::atomic<int> calls{0};
   team.for_each_block(0, 512, [&](std::size_t, std::size_t, std::size_t) { ++calls; });
   CHECK(calls == 0);

@@ -27,18 +27,18 @@ namespace handpose::detail {
 /// One loop at a time, from the thread that made the team.
 class ThreadTeam {
  public:
+  /// @throws std::system_error when a thread cannot be made (the ones made are stopped first)
   explicit ThreadTeam(std::size_t workers) {
-    helpers_.reserve(workers > 1 ? workers - 1 : 0);
-    for (std::size_t w = 1; w < workers; ++w)
-      helpers_.emplace_back([this] { serve(); });
-  }
-  ~ThreadTeam() {
-    {
-      const std::lock_guard lock(mutex_);
-      stop_ = true;
+    try {
+      helpers_.reserve(workers > 1 ? workers - 1 : 0);
+      for (std::size_t w = 1; w < workers; ++w)
+        helpers_.emplace_back([this] { serve(); });
+    } catch (...) {
+      stop();  // else the helpers already made would wait for work forever in their join
+      throw;
     }
-    start_.notify_all();
-  }  // the helpers join here (std::jthread)
+  }
+  ~ThreadTeam() { stop(); }  // the helpers join here (std::jthread)
   ThreadTeam(const ThreadTeam&) = delete;
   ThreadTeam& operator=(const ThreadTeam&) = delete;
 
@@ -75,6 +75,13 @@ class ThreadTeam {
     const void* fn = nullptr;
     std::size_t n = 0, block_size = 1, blocks = 0;
   };
+  void stop() {
+    {
+      const std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    start_.notify_all();
+  }
   void work() {
     for (std::size_t b; (b = next_.fetch_add(1, std::memory_order_relaxed)) < job_.blocks;)
       job_.call(job_.fn, b * job_.block_size, std::min(job_.n, (b + 1) * job_.block_size), b);
