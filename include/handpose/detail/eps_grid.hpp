@@ -82,7 +82,7 @@ class EpsGrid {
     // Slightly under eps / sqrt(3): rounding in the cell assignment cannot break the clique.
     const double extent = (hi - lo).maxCoeff();
     side_ = eps / std::sqrt(3.0) * (1.0 - 1e-9);
-    // At most 2^21 cells a side (the 63-bit key); a coarser grid has no clique cells.
+    // At most 2^21 cells a side (the 64-bit key); a coarser grid has no clique cells.
     side_ = std::max(side_, extent / static_cast<double>((1 << 21) - 2));
     clique_ = side_ * std::sqrt(3.0) < eps;
     reach_ = 1 + static_cast<int>(std::floor(eps / side_ * (1.0 + 1e-9)));
@@ -91,7 +91,7 @@ class EpsGrid {
           static_cast<std::int64_t>(std::floor((hi[a] - lo[a]) / side_)) + 1;
     }
     origin_ = lo;
-    dy2_ = (dims_[1] + 1) / 2;
+    dy2_ = (dims_[1] + 1) / 2 + 2;  // an empty super-row before and after the cells
     // Cells whose gap is g cells on the axes (sum of squares) can hold points within eps
     // when g side^2 <= eps^2 (with a margin for rounding in the cell assignment).
     for (int dz = -reach_table; dz < reach_side - reach_table; ++dz) {
@@ -132,10 +132,7 @@ class EpsGrid {
     radix_sort(keys, order, sort_keys_, sort_values_);
     cell_key_.clear();
     cell_start_.clear();
-    cell_x_.clear();
-    cell_y_.clear();
-    cell_z_.clear();
-    run_start_.clear();
+    cell_pos_.clear();
     runs_.clear();
     x_.resize(n);
     y_.resize(n);
@@ -155,9 +152,9 @@ class EpsGrid {
       if (s == 0 || keys[s] != keys[s - 1]) {
         cell_key_.push_back(keys[s]);
         cell_start_.push_back(static_cast<std::uint32_t>(s));
-        cell_x_.push_back(static_cast<std::int32_t>(coord(p.x(), 0)));
-        cell_y_.push_back(static_cast<std::int32_t>(coord(p.y(), 1)));
-        cell_z_.push_back(static_cast<std::int32_t>(coord(p.z(), 2)));
+        cell_pos_.push_back({static_cast<std::int32_t>(coord(p.x(), 0)),
+                             static_cast<std::int32_t>(coord(p.y(), 1)),
+                             static_cast<std::int32_t>(coord(p.z(), 2))});
       }
     }
     cell_start_.push_back(static_cast<std::uint32_t>(n));
@@ -179,13 +176,31 @@ class EpsGrid {
     // The nearest super-row first: a core test that stops at min_points stops sooner.
     std::swap(rows[0], rows[4]);
     std::array<std::size_t, 9> at{}, end{};
-    const std::int64_t dz2_count = (dims_[2] + 1) / 2;
-    run_start_.reserve(cells + 1);
+    // The first cell from p on with a key >= bound (the sentinel stops it). Pointers mostly
+    // move a few cells: the first steps are taken without a branch (a loop's exit is hard to
+    // predict).
+    const auto advance = [&](std::size_t p, std::uint64_t bound) {
+      const std::uint64_t* k = cell_key_.data();
+      p += k[p] < bound ? 1 : 0;
+      p += k[p] < bound ? 1 : 0;
+      p += k[p] < bound ? 1 : 0;
+      while (k[p] < bound)
+        ++p;
+      return p;
+    };
+    run_range_.resize(cells);
     runs_.reserve(cells * 4);
     for (std::size_t c = 0; c < cells; ++c) {
-      run_start_.push_back(static_cast<std::uint32_t>(runs_.size()));
-      const std::int64_t cx = cell_x_[c];
-      const std::int64_t sy = cell_y_[c] >> 1, sz = cell_z_[c] >> 1;
+      // The cells of one super-row at one x (up to 4) share their runs.
+      if (c > 0 && (cell_key_[c] >> 2) == (cell_key_[c - 1] >> 2)) {
+        run_range_[c] = run_range_[c - 1];
+        continue;
+      }
+      const auto first_run = static_cast<std::uint32_t>(runs_.size());
+      const std::int64_t cx = cell_pos_[c].x;
+      // Super-rows are numbered from 1: the one before the first and after the last hold no
+      // cell, so every cell has its 3 x 3 around it without a bounds test.
+      const std::int64_t sy = (cell_pos_[c].y >> 1) + 1, sz = (cell_pos_[c].z >> 1) + 1;
       // The key of this cell's super-row at x = 0, sub-cell 0.
       const std::uint64_t base =
           (static_cast<std::uint64_t>(sz) * static_cast<std::uint64_t>(dy2_) +
@@ -196,64 +211,65 @@ class EpsGrid {
           static_cast<std::uint64_t>(std::min<std::int64_t>(cx + reach_, dims_[0] - 1));
       for (std::size_t r = 0; r < 9; ++r) {
         const Row& row = rows[r];
-        if (sy + row.dy2 < 0 || sy + row.dy2 >= dy2_ || sz + row.dz2 < 0 ||
-            sz + row.dz2 >= dz2_count) {
-          continue;
-        }
         const std::uint64_t b = base + static_cast<std::uint64_t>(row.offset);
         const std::uint64_t lo = b + lo_x * 4;
         const std::uint64_t hi = b + hi_x * 4 + 3;
-        std::size_t p = at[r];
-        while (cell_key_[p] < lo)
-          ++p;
+        const std::size_t p = advance(at[r], lo);
         at[r] = p;
-        std::size_t q = std::max(end[r], p);
-        while (cell_key_[q] <= hi)
-          ++q;
+        const std::size_t q = advance(std::max(end[r], p), hi + 1);
         end[r] = q;
         if (q > p)
           runs_.push_back({static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(q),
                            static_cast<std::int8_t>(row.dy2), static_cast<std::int8_t>(row.dz2)});
       }
+      run_range_[c] = {first_run, static_cast<std::uint32_t>(runs_.size())};
     }
-    run_start_.push_back(static_cast<std::uint32_t>(runs_.size()));
   }
 
   [[nodiscard]] std::size_t size() const noexcept { return x_.size(); }
 
-  /// Points of slots [a, b) within eps of slot s, exactly (distance exactly eps counts):
-  /// four float lanes, with a double re-check of the rare lanes within rounding of eps.
-  [[nodiscard]] std::size_t count_within(std::uint32_t s, std::uint32_t a, std::uint32_t b) const {
-    using f4 = float __attribute__((vector_size(16)));
-    using i4 = std::int32_t __attribute__((vector_size(16)));
+  /// A run of whole cells [first_cell, last_cell), contiguous, so their points are the
+  /// slots [cell_begin(first_cell), cell_begin(last_cell)).
+  struct Run {
+    std::uint32_t first_cell, last_cell;
+    std::int8_t dy2, dz2;  ///< its super-row's offset from the cell's (each -1, 0 or 1)
+  };
+  /// Points within eps of slot s (distance exactly eps counts) among the runs' slots, counted
+  /// run by run until at least `stop` are found (the count so far is returned then). Four
+  /// float lanes: those below eps^2 less the rounding band are within eps, those above it
+  /// plus the band outside; if any fell between, the runs are counted again in double.
+  [[nodiscard]] std::size_t count_within(std::uint32_t s, std::span<const Run> runs,
+                                         std::size_t stop) const {
     const f4 px = f4{} + fx_[s], py = f4{} + fy_[s], pz = f4{} + fz_[s];
     const f4 lo = f4{} + (feps2_ - band_), hi = f4{} + (feps2_ + band_);
-    i4 sure{};
-    std::size_t count = 0;
-    const auto load = [](const float* p) {
-      f4 v;
-      std::memcpy(&v, p, sizeof v);
-      return v;
-    };
-    for (std::uint32_t j = a; j < b; j += lanes) {
-      const f4 dx = load(fx_.data() + j) - px;
-      const f4 dy = load(fy_.data() + j) - py;
-      const f4 dz = load(fz_.data() + j) - pz;
-      const f4 d2 = dx * dx + dy * dy + dz * dz;
-      const i4 live = (i4{} + static_cast<std::int32_t>(j)) + i4{0, 1, 2, 3} <
-                      (i4{} + static_cast<std::int32_t>(b));  // lanes before b
-      sure -= (d2 < lo) & live;
-      const i4 unsure = (d2 >= lo) & (d2 <= hi) & live;
-      std::uint64_t halves[2];
-      std::memcpy(halves, &unsure, sizeof halves);
-      if ((halves[0] | halves[1]) != 0) [[unlikely]] {
-        for (int l = 0; l < lanes; ++l) {
-          if (unsure[l] != 0)
-            count += exact_d2(s, j + static_cast<std::uint32_t>(l)) <= eps2_ ? 1 : 0;
-        }
+    i4 sure{}, maybe{};
+    const auto sum = [](i4 v) { return static_cast<std::size_t>(v[0] + v[1] + v[2] + v[3]); };
+    for (const Run& r : runs) {
+      const std::uint32_t a = cell_begin(r.first_cell), b = cell_begin(r.last_cell);
+      std::uint32_t j = a;
+      for (; j + lanes <= b; j += lanes) {
+        const f4 d2 = d2_lanes(j, px, py, pz);
+        sure -= d2 < lo;
+        maybe -= d2 <= hi;
       }
+      if (j < b) {
+        const f4 d2 = d2_lanes(j, px, py, pz);
+        const i4 live = (i4{} + static_cast<std::int32_t>(j)) + i4{0, 1, 2, 3} <
+                        (i4{} + static_cast<std::int32_t>(b));  // lanes before b
+        sure -= (d2 < lo) & live;
+        maybe -= (d2 <= hi) & live;
+      }
+      if (sum(sure) >= stop)
+        return sum(sure);
     }
-    return count + static_cast<std::size_t>(sure[0] + sure[1] + sure[2] + sure[3]);
+    if (sum(maybe) == sum(sure))
+      return sum(sure);
+    std::size_t count = 0;  // a lane within rounding of eps: every lane decided again
+    for (const Run& r : runs) {
+      for (std::uint32_t t = cell_begin(r.first_cell); t < cell_begin(r.last_cell); ++t)
+        count += within(s, t) ? 1 : 0;
+    }
+    return count;
   }
 
   /// Squared distance between two slots in double (the cloud's own coordinates).
@@ -291,23 +307,25 @@ class EpsGrid {
       const float hi = lo + fside_ + 2.0f * fmargin_;
       return v < lo ? lo - v : (v > hi ? v - hi : 0.0f);
     };
-    const float gx = gap(fx_[s], cell_x_[c]);
-    const float gy = gap(fy_[s], cell_y_[c]);
-    const float gz = gap(fz_[s], cell_z_[c]);
+    const CellPos& q = cell_pos_[c];
+    const float gx = gap(fx_[s], q.x);
+    const float gy = gap(fy_[s], q.y);
+    const float gz = gap(fz_[s], q.z);
     return gx * gx + gy * gy + gz * gz;
   }
   /// 0 when cells a and b are within one cell of each other on every axis; 1 when farther
   /// but their boxes are within eps; 2 when no point of one is within eps of the other.
   /// Cell c's coordinates on the grid.
-  [[nodiscard]] std::int32_t cell_x(std::size_t c) const { return cell_x_[c]; }
-  [[nodiscard]] std::int32_t cell_y(std::size_t c) const { return cell_y_[c]; }
-  [[nodiscard]] std::int32_t cell_z(std::size_t c) const { return cell_z_[c]; }
+  [[nodiscard]] std::int32_t cell_x(std::size_t c) const { return cell_pos_[c].x; }
+  [[nodiscard]] std::int32_t cell_y(std::size_t c) const { return cell_pos_[c].y; }
+  [[nodiscard]] std::int32_t cell_z(std::size_t c) const { return cell_pos_[c].z; }
   [[nodiscard]] int cell_reach(std::size_t a, std::size_t b) const {
     // Offsets -reach_table .. reach_side - 1 - reach_table map to 0 .. reach_side - 1 (a power
     // of two), so one test of the OR catches every offset off the table, negative ones too.
-    const auto ux = static_cast<std::uint32_t>(cell_x_[b] - cell_x_[a] + reach_table);
-    const auto uy = static_cast<std::uint32_t>(cell_y_[b] - cell_y_[a] + reach_table);
-    const auto uz = static_cast<std::uint32_t>(cell_z_[b] - cell_z_[a] + reach_table);
+    const CellPos &pa = cell_pos_[a], &pb = cell_pos_[b];
+    const auto ux = static_cast<std::uint32_t>(pb.x - pa.x + reach_table);
+    const auto uy = static_cast<std::uint32_t>(pb.y - pa.y + reach_table);
+    const auto uz = static_cast<std::uint32_t>(pb.z - pa.z + reach_table);
     if ((ux | uy | uz) >= static_cast<std::uint32_t>(reach_side))
       return 2;
     return reach_code_[(uz * reach_side + uy) * reach_side + ux];
@@ -320,16 +338,18 @@ class EpsGrid {
   /// The position in `ids` of the point in a slot.
   [[nodiscard]] std::uint32_t id_position(std::size_t slot) const { return order_[slot]; }
 
-  /// A run of whole cells [first_cell, last_cell), contiguous, so their points are the
-  /// slots [cell_begin(first_cell), cell_begin(last_cell)).
-  struct Run {
-    std::uint32_t first_cell, last_cell;
-    std::int8_t dy2, dz2;  ///< its super-row's offset from the cell's (each -1, 0 or 1)
-  };
+  /// The end of cell c's group: cells c .. group_end(c) - 1 (at most 4) lie in one
+  /// super-row at one x and share their runs.
+  [[nodiscard]] std::size_t group_end(std::size_t c) const {
+    std::size_t e = c + 1;
+    while ((cell_key_[e] >> 2) == (cell_key_[c] >> 2))  // the sentinel ends it
+      ++e;
+    return e;
+  }
   /// The runs of cells that hold every point within eps of any point of cell c (c's own run
   /// first; a few cells farther than eps come along).
   [[nodiscard]] std::span<const Run> runs(std::size_t c) const {
-    return {runs_.data() + run_start_[c], runs_.data() + run_start_[c + 1]};
+    return {runs_.data() + run_range_[c][0], runs_.data() + run_range_[c][1]};
   }
 
  private:
@@ -341,12 +361,26 @@ class EpsGrid {
   // Cells sorted by super-row (pairs of y and z rows), then x, then the 2 x 2 position in the
   // super-row: the cells of one super-row with x in a window are one contiguous run.
   [[nodiscard]] std::uint64_t key(std::int64_t x, std::int64_t y, std::int64_t z) const {
-    const auto super = static_cast<std::uint64_t>(z >> 1) * static_cast<std::uint64_t>(dy2_) +
-                       static_cast<std::uint64_t>(y >> 1);
+    const auto super = static_cast<std::uint64_t>((z >> 1) + 1) * static_cast<std::uint64_t>(dy2_) +
+                       static_cast<std::uint64_t>((y >> 1) + 1);
     return (super * static_cast<std::uint64_t>(dims_[0]) + static_cast<std::uint64_t>(x)) * 4 +
            static_cast<std::uint64_t>((z & 1) * 2 + (y & 1));
   }
+  using f4 = float __attribute__((vector_size(16)));
+  using i4 = std::int32_t __attribute__((vector_size(16)));
   static constexpr int lanes = 4;
+  // Float squared distances from (px, py, pz) to slots j .. j + 3.
+  [[nodiscard]] f4 d2_lanes(std::uint32_t j, f4 px, f4 py, f4 pz) const {
+    const auto load = [](const float* p) {
+      f4 v;
+      std::memcpy(&v, p, sizeof v);
+      return v;
+    };
+    const f4 dx = load(fx_.data() + j) - px;
+    const f4 dy = load(fy_.data() + j) - py;
+    const f4 dz = load(fz_.data() + j) - pz;
+    return dx * dx + dy * dy + dz * dz;
+  }
   double eps_ = 0.0;
   double eps2_ = 0.0;
   float feps2_ = 0.0f;
@@ -363,10 +397,13 @@ class EpsGrid {
   std::vector<std::uint32_t> order_;             // slot -> position in ids
   std::vector<std::uint64_t> keys_, sort_keys_;  // build scratch
   std::vector<std::uint32_t> sort_values_;
-  std::vector<std::uint64_t> cell_key_;                 // per cell, ascending
-  std::vector<std::uint32_t> cell_start_;               // per cell + 1
-  std::vector<std::int32_t> cell_x_, cell_y_, cell_z_;  // per cell
-  std::vector<std::uint32_t> run_start_;                // per cell + 1: its runs in runs_
+  std::vector<std::uint64_t> cell_key_;    // per cell, ascending
+  std::vector<std::uint32_t> cell_start_;  // per cell + 1
+  struct CellPos {
+    std::int32_t x, y, z;
+  };
+  std::vector<CellPos> cell_pos_;                        // per cell: its coordinates on the grid
+  std::vector<std::array<std::uint32_t, 2>> run_range_;  // per cell: its runs in runs_
   std::vector<Run> runs_;
   std::int64_t dy2_ = 1;  // super-rows along y
   // cell_reach() by offset (dx, dy, dz), each in [-reach_table, reach_side - 1 - reach_table].

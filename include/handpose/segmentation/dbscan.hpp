@@ -75,6 +75,8 @@ class DisjointSets {
     }
     return a;
   }
+  /// Whether a is in the set whose root is `root` (one load when a hangs from it directly).
+  bool joined(std::uint32_t a, std::uint32_t root) { return parent_[a] == root || find(a) == root; }
   void unite(std::uint32_t a, std::uint32_t b) {
     a = find(a);
     b = find(b);
@@ -94,7 +96,7 @@ struct DbscanScratch {
   EpsGrid grid;
   DisjointSets sets;
   std::vector<std::uint8_t> core, cell_core;
-  std::vector<std::uint32_t> cell_of, nearest;
+  std::vector<std::uint32_t> cell_of, nearest, near_cells;
 };
 
 /// Exact DBSCAN on the grid; labels per position in the input, -1 noise (components keyed by
@@ -127,9 +129,6 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
   const auto slots = [&](const EpsGrid::Run& r) {
     return std::pair{grid.cell_begin(r.first_cell), grid.cell_begin(r.last_cell)};
   };
-  const auto count_within = [&](std::uint32_t s, std::uint32_t a, std::uint32_t b) {
-    return grid.count_within(s, a, b);
-  };
   const auto within = [&](std::uint32_t s, std::uint32_t t) { return grid.within(s, t); };
   // 1. Core points: a clique cell with min_points points is core at once; a cell whose whole
   //    neighbourhood holds fewer than min_points points has none; otherwise count, nearest
@@ -150,20 +149,12 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
              around += slots(r).second - slots(r).first;
            if (around < min_points)
              return;
-           for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) {
-             std::size_t count = 0;
-             for (const auto& r : runs) {
-               count += count_within(s, slots(r).first, slots(r).second);
-               if (count >= min_points)
-                 break;
-             }
-             core[s] = count >= min_points ? 1 : 0;
-           }
+           for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s)
+             core[s] = grid.count_within(s, runs, min_points) >= min_points ? 1 : 0;
          });
-  // 2. One sweep: clusters, the connected components of core points linked within eps (the
-  //    core points of a clique cell are linked already, so its cell is the node; two cells
-  //    are linked by any close pair of their core points), and for each other point its
-  //    nearest core point within eps (ties: the smaller input position).
+  // 2. Clusters: the connected components of core points linked within eps (the core points
+  //    of a clique cell are linked already, so its cell is the node; two cells are linked by
+  //    any close pair of their core points).
   constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
   const bool clique = grid.clique_cells();
   std::vector<std::uint32_t>& cell_of = w.cell_of;
@@ -179,8 +170,6 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
   }
   DisjointSets& sets = w.sets;
   sets.reset(clique ? cells : n);
-  std::vector<std::uint32_t>& nearest = w.nearest;
-  nearest.assign(n, none);  // a non-core point's nearest core slot
   for (std::size_t c = 0; c < cells; ++c) {
     const auto runs = grid.runs(c);
     const std::uint32_t a = grid.cell_begin(c);
@@ -190,9 +179,7 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
       // backwards: by then the adjacent links that join most far pairs are made, so most
       // far pairs are found joined already and need no distance test.
       std::uint32_t root = sets.find(static_cast<std::uint32_t>(c));
-      const auto link = [&](std::uint32_t o) {
-        if (sets.find(o) == root)
-          return;
+      const auto link = [&](std::uint32_t o) {   // o is not joined to c yet
         for (std::uint32_t s = a; s < b; ++s) {  // any close pair of core points links them
           if (core[s] == 0)
             continue;
@@ -222,13 +209,15 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
             const std::int32_t ox = grid.cell_x(o);
             if (ox > cx + 1)
               break;
-            if (ox >= cx - 1 && cell_core[o] != 0 && grid.cell_reach(c, o) == 0)
+            if (ox >= cx - 1 && cell_core[o] != 0 && !sets.joined(o, root) &&
+                grid.cell_reach(c, o) == 0)
               link(o);
           }
           continue;
         }
         for (std::uint32_t o = r.first_cell; o < r.last_cell; ++o) {
-          if (cell_core[o] == 0 || o == c)
+          // Most neighbours are joined already (a find costs less than the reach).
+          if (cell_core[o] == 0 || sets.joined(o, root))
             continue;
           const int reach = grid.cell_reach(c, o);  // 0 adjacent, 1 farther, 2 out of eps
           if (reach == (o > c ? 0 : 1))
@@ -251,52 +240,103 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
         }
       }
     }
+  }
+  // 3. Border points: each non-core point joins the component of its nearest core point
+  //    within eps (ties: the smaller input position). When every core cell around a group
+  //    of cells belongs to one component, that component is the answer for all the group's
+  //    non-core points within eps of any core point, and no nearest one is looked for.
+  const auto root_of = [&](std::uint32_t s) {
+    return clique ? sets.find(cell_of[s]) : sets.find(s);
+  };
+  std::vector<std::uint32_t>& joined = w.nearest;
+  joined.assign(n, none);  // a non-core point's component root
+  std::vector<std::uint32_t>& near_cells = w.near_cells;
+  for (std::size_t g0 = 0; g0 < cells;) {
+    // The cells of one group share their runs: their candidates are gathered once.
+    const std::size_t g1 = grid.group_end(g0);
+    const std::uint32_t a = grid.cell_begin(g0);
+    const std::uint32_t b = grid.cell_end(g1 - 1);
+    const std::size_t c0 = g0;
+    g0 = g1;
+    if (std::all_of(core.begin() + a, core.begin() + b, [](std::uint8_t v) { return v != 0; }))
+      continue;
+    // The core cells of the runs (all within reach, a few beyond), and whether they are
+    // all of one component.
+    near_cells.clear();
+    std::uint32_t one_root = none;
+    bool one = clique;
+    for (const auto& r : grid.runs(c0)) {
+      for (std::uint32_t o = r.first_cell; o < r.last_cell; ++o) {
+        if (cell_core[o] == 0)
+          continue;
+        near_cells.push_back(o);
+        if (one) {
+          const std::uint32_t root = sets.find(o);
+          one = one_root == none || root == one_root;
+          one_root = root;
+        }
+      }
+    }
+    if (near_cells.empty())
+      continue;  // noise
+    const float limit = static_cast<float>(eps2) + grid.band();
     for (std::uint32_t s = a; s < b; ++s) {
       if (core[s] != 0)
         continue;
+      if (one) {
+        // Of one component: is any core point within eps? (A core point in the point's own
+        // clique cell is.)
+        bool any = cell_core[cell_of[s]] != 0;
+        for (std::size_t k = 0; k < near_cells.size() && !any; ++k) {
+          const std::uint32_t o = near_cells[k];
+          if (grid.cell_gap2(s, o) > limit)
+            continue;
+          for (std::uint32_t t = grid.cell_begin(o); t < grid.cell_end(o) && !any; ++t)
+            any = core[t] != 0 && within(s, t);
+        }
+        if (any)
+          joined[s] = one_root;
+        continue;
+      }
       // Candidates ranked in float; a float result near the best or near eps is decided in
       // double (ties in double go to the smaller input position).
       double best = std::numeric_limits<double>::infinity();
       float best_f = std::numeric_limits<float>::infinity();
-      std::uint32_t best_pos = none;
-      const float limit = static_cast<float>(eps2) + grid.band();
-      for (const auto& r : runs) {
-        for (std::uint32_t o = r.first_cell; o < r.last_cell; ++o) {
-          // Cells without a core point, or farther than eps or the best so far, are skipped.
-          if (cell_core[o] == 0 || grid.cell_gap2(s, o) > std::min(limit, best_f + grid.band()))
+      std::uint32_t best_pos = none, best_slot = none;
+      for (const std::uint32_t o : near_cells) {
+        // Cells farther than eps or the best so far are skipped.
+        if (grid.cell_gap2(s, o) > std::min(limit, best_f + grid.band()))
+          continue;
+        for (std::uint32_t t = grid.cell_begin(o); t < grid.cell_end(o); ++t) {
+          if (core[t] == 0)
             continue;
-          for (std::uint32_t t = grid.cell_begin(o); t < grid.cell_end(o); ++t) {
-            if (core[t] == 0)
-              continue;
-            const float f = grid.approx_d2(s, t);
-            if (f > limit || f > best_f + grid.band())
-              continue;
-            const double d2 = grid.exact_d2(s, t);
-            if (d2 > eps2 || d2 > best)
-              continue;
-            const std::uint32_t pos = in.position(grid.id_position(t));
-            if (d2 < best || pos < best_pos) {
-              best = d2;
-              best_f = f;
-              best_pos = pos;
-              nearest[s] = t;
-            }
+          const float f = grid.approx_d2(s, t);
+          if (f > limit || f > best_f + grid.band())
+            continue;
+          const double d2 = grid.exact_d2(s, t);
+          if (d2 > eps2 || d2 > best)
+            continue;
+          const std::uint32_t pos = in.position(grid.id_position(t));
+          if (d2 < best || pos < best_pos) {
+            best = d2;
+            best_f = f;
+            best_pos = pos;
+            best_slot = t;
           }
         }
       }
+      if (best_slot != none)
+        joined[s] = root_of(best_slot);
     }
   }
-  // 3. Labels: a core point takes its component, a border point that of its nearest core
-  //    point, the rest is noise.
-  const auto root_of = [&](std::uint32_t s) {
-    return static_cast<std::int32_t>(clique ? sets.find(cell_of[s]) : sets.find(s));
-  };
+  // 4. Labels: a core point takes its component, a border point the one it joined, the rest
+  //    is noise.
   for (std::uint32_t s = 0; s < n; ++s) {
     const std::uint32_t at = in.position(grid.id_position(s));
     if (core[s] != 0)
-      out.labels[at] = root_of(s);
-    else if (nearest[s] != none)
-      out.labels[at] = root_of(nearest[s]);
+      out.labels[at] = static_cast<std::int32_t>(root_of(s));
+    else if (joined[s] != none)
+      out.labels[at] = static_cast<std::int32_t>(joined[s]);
   }
   finish_clustering(out, cloud, in);
   return out;
