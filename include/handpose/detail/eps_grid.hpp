@@ -158,12 +158,13 @@ class EpsGrid {
       }
     }
     cell_start_.push_back(static_cast<std::uint32_t>(n));
-    cell_key_.push_back(std::numeric_limits<std::uint64_t>::max());  // sentinel
+    // Sentinels: a key no bound passes, one per lane of advance() below.
+    cell_key_.insert(cell_key_.end(), key_pad, std::numeric_limits<std::uint64_t>::max());
     // The 3 x 3 super-rows around a cell's super-row hold every cell within reach (2 cells:
     // the 5 rows y - 2 .. y + 2 lie in 3 super-rows, whatever the parity of y); each gives
     // one run, the window x - reach .. x + reach. One sweep with a pointer per super-row
     // (keys only grow along it) stores every cell's runs: O(9 cells) memory and time.
-    const std::size_t cells = cell_key_.size() - 1;
+    const std::size_t cells = cell_key_.size() - key_pad;
     struct Row {
       std::int64_t dy2, dz2, offset;
     };
@@ -176,17 +177,18 @@ class EpsGrid {
     // The nearest super-row first: a core test that stops at min_points stops sooner.
     std::swap(rows[0], rows[4]);
     std::array<std::size_t, 9> at{}, end{};
-    // The first cell from p on with a key >= bound (the sentinel stops it). Pointers mostly
-    // move a few cells: the first steps are taken without a branch (a loop's exit is hard to
-    // predict).
+    // The first cell from p on with a key >= bound (the sentinels stop it). Keys ascend, so
+    // the steps are the keys below bound among the next four, compared independently of each
+    // other and without a branch; a longer move (to the next super-row) repeats it.
     const auto advance = [&](std::size_t p, std::uint64_t bound) {
       const std::uint64_t* k = cell_key_.data();
-      p += k[p] < bound ? 1 : 0;
-      p += k[p] < bound ? 1 : 0;
-      p += k[p] < bound ? 1 : 0;
-      while (k[p] < bound)
-        ++p;
-      return p;
+      for (;;) {
+        const std::size_t steps = std::size_t{k[p] < bound} + std::size_t{k[p + 1] < bound} +
+                                  std::size_t{k[p + 2] < bound} + std::size_t{k[p + 3] < bound};
+        p += steps;
+        if (steps < key_pad)
+          return p;
+      }
     };
     run_range_.resize(cells);
     runs_.reserve(cells * 4);
@@ -330,7 +332,7 @@ class EpsGrid {
       return 2;
     return reach_code_[(uz * reach_side + uy) * reach_side + ux];
   }
-  [[nodiscard]] std::size_t cell_count() const noexcept { return cell_key_.size() - 1; }
+  [[nodiscard]] std::size_t cell_count() const noexcept { return cell_key_.size() - key_pad; }
   [[nodiscard]] bool clique_cells() const noexcept { return clique_; }
   /// Slots [cell_begin(c), cell_end(c)) are cell c's points.
   [[nodiscard]] std::uint32_t cell_begin(std::size_t c) const { return cell_start_[c]; }
@@ -397,7 +399,8 @@ class EpsGrid {
   std::vector<std::uint32_t> order_;             // slot -> position in ids
   std::vector<std::uint64_t> keys_, sort_keys_;  // build scratch
   std::vector<std::uint32_t> sort_values_;
-  std::vector<std::uint64_t> cell_key_;    // per cell, ascending
+  static constexpr std::size_t key_pad = 4;
+  std::vector<std::uint64_t> cell_key_;    // per cell, ascending, then key_pad sentinels
   std::vector<std::uint32_t> cell_start_;  // per cell + 1
   struct CellPos {
     std::int32_t x, y, z;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <span>
 #include <stdexcept>
@@ -64,9 +65,7 @@ class DisjointSets {
   explicit DisjointSets(std::size_t n) { reset(n); }
   /// n singletons, reusing the memory.
   void reset(std::size_t n) {
-    parent_.resize(n);
-    for (std::size_t i = 0; i < n; ++i)
-      parent_[i] = static_cast<std::uint32_t>(i);
+    reset(n, [](std::size_t) { return true; });
   }
   std::uint32_t find(std::uint32_t a) {
     while (parent_[a] != a) {
@@ -75,8 +74,41 @@ class DisjointSets {
     }
     return a;
   }
-  /// Whether a is in the set whose root is `root` (one load when a hangs from it directly).
-  bool joined(std::uint32_t a, std::uint32_t root) { return parent_[a] == root || find(a) == root; }
+  /// n slots, member(i) of them singletons, the others absent (never in a set).
+  template <class Member>
+  void reset(std::size_t n, const Member& member) {
+    parent_.resize(n + lanes);  // absent past the end: whole quads can be read
+    for (std::size_t i = 0; i < n; ++i)
+      parent_[i] = member(i) ? static_cast<std::uint32_t>(i) : absent;
+    std::fill(parent_.begin() + static_cast<std::ptrdiff_t>(n), parent_.end(), absent);
+  }
+  /// Whether a is a member not in the set whose root is `root`: one load decides when a is
+  /// absent or hangs from the root directly.
+  bool apart(std::uint32_t a, std::uint32_t root) {
+    const std::uint32_t p = parent_[a];
+    return p != root && p != absent && find(a) != root;
+  }
+  /// Calls f(a) for every a in [first, last) apart from `root` (see apart()), in order, four
+  /// slots a time: a quad whose slots are all absent or hang from the root directly costs one
+  /// test. f may unite sets; it returns the root the slots after a are tested against.
+  template <class F>
+  void for_each_apart(std::uint32_t first, std::uint32_t last, std::uint32_t root, F&& f) {
+    using u4 = std::uint32_t __attribute__((vector_size(16)));
+    for (std::uint32_t a = first; a < last; a += lanes) {
+      u4 p;
+      std::memcpy(&p, parent_.data() + a, sizeof p);
+      const auto skip = (p == root) | (p == absent) |
+                        ((u4{} + a) + u4{0, 1, 2, 3} >= (u4{} + last));  // lanes past last
+      std::uint64_t halves[2];
+      std::memcpy(halves, &skip, sizeof halves);
+      if ((halves[0] & halves[1]) == ~std::uint64_t{0})
+        continue;
+      for (std::uint32_t b = a; b < std::min(a + lanes, last); ++b) {
+        if (apart(b, root))
+          root = f(b);
+      }
+    }
+  }
   void unite(std::uint32_t a, std::uint32_t b) {
     a = find(a);
     b = find(b);
@@ -88,6 +120,8 @@ class DisjointSets {
   }
 
  private:
+  static constexpr std::uint32_t absent = std::numeric_limits<std::uint32_t>::max();
+  static constexpr std::uint32_t lanes = 4;
   std::vector<std::uint32_t> parent_;
 };
 
@@ -169,7 +203,10 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
     }
   }
   DisjointSets& sets = w.sets;
-  sets.reset(clique ? cells : n);
+  if (clique)  // cells without a core point are never linked
+    sets.reset(cells, [&](std::size_t c) { return cell_core[c] != 0; });
+  else
+    sets.reset(n);
   for (std::size_t c = 0; c < cells; ++c) {
     const auto runs = grid.runs(c);
     const std::uint32_t a = grid.cell_begin(c);
@@ -209,20 +246,19 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
             const std::int32_t ox = grid.cell_x(o);
             if (ox > cx + 1)
               break;
-            if (ox >= cx - 1 && cell_core[o] != 0 && !sets.joined(o, root) &&
-                grid.cell_reach(c, o) == 0)
+            if (ox >= cx - 1 && sets.apart(o, root) && grid.cell_reach(c, o) == 0)
               link(o);
           }
           continue;
         }
-        for (std::uint32_t o = r.first_cell; o < r.last_cell; ++o) {
-          // Most neighbours are joined already (a find costs less than the reach).
-          if (cell_core[o] == 0 || sets.joined(o, root))
-            continue;
+        // Most neighbours are joined already: they are passed over four at a time, before
+        // their reach is computed.
+        sets.for_each_apart(r.first_cell, r.last_cell, root, [&](std::uint32_t o) {
           const int reach = grid.cell_reach(c, o);  // 0 adjacent, 1 farther, 2 out of eps
           if (reach == (o > c ? 0 : 1))
             link(o);
-        }
+          return root;
+        });
       }
     } else if (cell_core[c] != 0) {
       // A coarse grid (a huge extent for eps): link core points pair by pair.
