@@ -193,6 +193,9 @@ struct PreparedTemplate {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   double reach = 0.0;
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();  // model-frame box
+  /// Over `cloud`, in the model's frame: the score's data -> template distances are found
+  /// there (rigid motions keep distances), so no tree is built per frame.
+  std::unique_ptr<KdTree<std::vector<Eigen::Vector3f>>> tree;
 };
 
 /// Relative motion between two poses: the SE(3) step from a to b, as an isometry.
@@ -239,6 +242,10 @@ class PoseMatcher {
         pt.hi = pt.hi.cwiseMax(q.cast<double>());
       }
       prepared_.push_back(std::move(pt));
+      // After the move: the tree refers to the cloud where it stays (prepared_ is reserved,
+      // and moving the matcher moves the vector's buffer, not its elements).
+      prepared_.back().tree =
+          std::make_unique<KdTree<std::vector<Eigen::Vector3f>>>(prepared_.back().cloud);
     }
     const auto pick = [&](const std::vector<std::string>& names, TemplateKind kind) {
       std::vector<std::size_t> out;
@@ -443,11 +450,6 @@ class PoseMatcher {
     // Data -> template over the cluster points inside the template's model-frame box (1 cm
     // wider): a forearm beyond the wrist, or a neighbour, is not the template's to cover.
     const auto& cc = clusters_[static_cast<std::size_t>(k)];
-    moved_.clear();
-    const Eigen::Isometry3f T = r.T_target_source.cast<float>();
-    for (const auto& q : pt.cloud)
-      moved_.push_back(T * q);
-    const KdTree<std::vector<Eigen::Vector3f>> back(moved_);
     const Eigen::Isometry3d to_model = r.T_target_source.inverse();
     const Eigen::Vector3d lo = pt.lo.array() - 0.01, hi = pt.hi.array() + 0.01;
     const std::size_t stride = std::max<std::size_t>(1, cc.points.size() / 800);
@@ -458,7 +460,7 @@ class PoseMatcher {
       const Eigen::Vector3d m = to_model * q;
       if ((m.array() < lo.array()).any() || (m.array() > hi.array()).any())
         continue;
-      const auto nb = back.nearest(q);
+      const auto nb = pt.tree->nearest(m);
       if (nb) {
         sum += nb->squared_distance;
         ++n;
@@ -888,7 +890,6 @@ class PoseMatcher {
   std::vector<std::size_t> gestures_, approach_, objects_, interactions_;
   std::vector<std::size_t> held_;  // the interaction templates of the object held
   std::vector<detail::ClusterCloud> clusters_;
-  mutable std::vector<Eigen::Vector3f> moved_;
   TrackMemory hand_, object_;
   int object_cluster_ = -1;
   bool interacting_ = false;
