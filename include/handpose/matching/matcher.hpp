@@ -184,6 +184,14 @@ struct ClusterCloud {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   double extent = 0.0;
   std::unique_ptr<KdTree<std::vector<Eigen::Vector3f>>> tree;
+  /// ICP's search structure over the tree, made at the first use and shared by every ICP run
+  /// and placement test on this cluster in the frame (the matcher's own thread only).
+  mutable std::unique_ptr<IcpEngine<std::vector<Eigen::Vector3f>>> engine;
+  [[nodiscard]] const IcpEngine<std::vector<Eigen::Vector3f>>& icp_engine() const {
+    if (!engine)
+      engine = std::make_unique<IcpEngine<std::vector<Eigen::Vector3f>>>(*tree);
+    return *engine;
+  }
 };
 
 /// A template prepared for matching: downsampled, its reach from its centroid.
@@ -322,13 +330,30 @@ class PoseMatcher {
 
   template <point_cloud Cloud>
   void gather(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c) {
+    // The last frame's point buffers are kept for this one's clusters (a fresh page costs
+    // more than the copy into it).
+    for (auto& cc : clusters_)
+      spare_points_.push_back(std::move(cc.points));
     clusters_.clear();
     if (c.cluster_count <= 0)
       return;
     std::vector<detail::ClusterCloud> all(static_cast<std::size_t>(c.cluster_count));
+    std::vector<std::uint8_t>& wanted = wanted_;  // clusters large enough to keep
+    wanted.assign(all.size(), 0);
+    for (std::size_t l = 0; l < all.size() && l < c.sizes.size(); ++l) {
+      if (c.sizes[l] < p_.min_cluster_points)
+        continue;
+      wanted[l] = 1;
+      if (!spare_points_.empty()) {
+        all[l].points = std::move(spare_points_.back());
+        spare_points_.pop_back();
+        all[l].points.clear();
+      }
+      all[l].points.reserve(c.sizes[l]);
+    }
     for (std::size_t k = 0; k < c.labels.size(); ++k) {
       const std::int32_t l = c.labels[k];
-      if (l < 0)
+      if (l < 0 || wanted[static_cast<std::size_t>(l)] == 0)
         continue;
       const std::size_t i = indices.empty() ? k : indices[k];
       all[static_cast<std::size_t>(l)].points.push_back(point3d(cloud, i).template cast<float>());
@@ -387,7 +412,7 @@ class PoseMatcher {
       std::size_t count = 0;
       samples = 0;
       for (std::size_t i = 0; i < cloud.size(); i += stride, ++samples) {
-        if (clusters_[k].tree->nearest((T * cloud[i].cast<double>()).eval(), 0.02))
+        if (clusters_[k].icp_engine().any_within(T * cloud[i].cast<double>(), 0.02))
           ++count;
       }
       if (count > best_count) {
@@ -488,8 +513,10 @@ class PoseMatcher {
   [[nodiscard]] Candidate refine(std::size_t tpl, int k, const Eigen::Isometry3d& from) const {
     IcpParams ip = p_.track;
     ip.num_threads = 1;
-    return judge(tpl, k,
-                 icp(prepared_[tpl].cloud, *clusters_[static_cast<std::size_t>(k)].tree, ip, from));
+    const auto& engine = clusters_[static_cast<std::size_t>(k)].icp_engine();
+    auto& scratch = detail::icp_scratch();
+    scratch.model.assign(prepared_[tpl].cloud);
+    return judge(tpl, k, engine.run(scratch.model, from, ip, scratch.ws));
   }
 
   static void set_probabilities(std::vector<Candidate>& cs) {
@@ -890,6 +917,8 @@ class PoseMatcher {
   std::vector<std::size_t> gestures_, approach_, objects_, interactions_;
   std::vector<std::size_t> held_;  // the interaction templates of the object held
   std::vector<detail::ClusterCloud> clusters_;
+  std::vector<std::vector<Eigen::Vector3f>> spare_points_;  // buffers of past clusters
+  std::vector<std::uint8_t> wanted_;
   TrackMemory hand_, object_;
   int object_cluster_ = -1;
   bool interacting_ = false;

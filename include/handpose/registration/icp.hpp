@@ -279,6 +279,19 @@ class IcpEngine {
     return tree_->empty() ? c : Eigen::Vector3d(c / static_cast<double>(tree_->indexed_count()));
   }
 
+  /// Whether a target point lies within r [m] of p (compared in float, grid-local).
+  [[nodiscard]] bool any_within(const Eigen::Vector3d& p, double r) const {
+    const Eigen::Vector3d l = p - grid_.origin();
+    const NnGrid::Query q{static_cast<float>(l.x()), static_cast<float>(l.y()),
+                          static_cast<float>(l.z())};
+    const float bound = static_cast<float>(r * r);
+    float best_d2 = std::nextafter(bound, std::numeric_limits<float>::infinity());
+    NnGrid::Point best{0.0f, 0.0f, 0.0f, none};
+    if (grid_.nearest_within(q, best_d2, best, seed_ring_) == NnGrid::Outcome::too_wide)
+      return tree_->nearest(p, r).has_value();
+    return best.id != none;
+  }
+
   /// Runs ICP of `model` from `initial`. `ws` is scratch, reset here.
   IcpResult run(const ModelPoints& model, const Eigen::Isometry3d& initial, const IcpParams& p,
                 IcpWorkspace& ws) const {
