@@ -87,6 +87,24 @@ void append_kept(std::vector<std::uint32_t>& out, std::size_t len, Id&& id, Keep
   out.insert(out.end(), buf, buf + k);
 }
 
+/// append_kept() into `kept`, and every other id into `rest`, in one pass.
+template <class Id, class Keep>
+void append_split(std::vector<std::uint32_t>& kept, std::vector<std::uint32_t>& rest,
+                  std::size_t len, Id&& id, Keep&& keep) {
+  std::uint32_t a[kept_chunk], b[kept_chunk];
+  std::size_t ka = 0, kb = 0;
+  for (std::size_t j = 0; j < len; ++j) {
+    const auto v = static_cast<std::uint32_t>(id(j));
+    const bool k = keep(j);
+    a[ka] = v;
+    b[kb] = v;
+    ka += k ? 1 : 0;
+    kb += k ? 0 : 1;
+  }
+  kept.insert(kept.end(), a, a + ka);
+  rest.insert(rest.end(), b, b + kb);
+}
+
 /// The finite points of an input (a whole cloud, or cloud[indices]) as cloud indices, with
 /// their positions in the input; checks the indices.
 struct FiniteInput {
@@ -94,7 +112,6 @@ struct FiniteInput {
   std::vector<std::uint32_t> positions;  ///< its position in the input (empty: = ids)
   std::size_t input_size = 0;
   std::size_t skipped_nonfinite = 0;
-  bool ascending = true;  ///< ids ascend (always for a whole cloud)
 
   [[nodiscard]] std::uint32_t position(std::size_t k) const {
     return positions.empty() ? ids[k] : positions[k];
@@ -109,7 +126,6 @@ struct FiniteInput {
                                   ": clouds of more than 2^32 - 1 points are not supported");
     }
     input_size = n;
-    ascending = true;
     positions.clear();
     ids.clear();
     ids.reserve(n);
@@ -141,7 +157,6 @@ struct FiniteInput {
       }
     }
     input_size = indices.size();
-    ascending = std::is_sorted(indices.begin(), indices.end());
     ids.clear();
     positions.clear();
     ids.reserve(indices.size());

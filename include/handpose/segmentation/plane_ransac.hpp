@@ -324,26 +324,34 @@ std::vector<PlaneMoments> plane_moments(const PlaneInput<Cloud>& in, const Eigen
 
 /// The indices of the points within thr of a plane (relative to ref), ascending in input
 /// order, their sum of squared distances, and the non-finite points. Float decides, except
-/// within its rounding of the threshold, where double does on the same coordinates.
+/// within its rounding of the threshold, where double does on the same coordinates. `rest`
+/// (optional) receives every other input point's index, in input order.
 template <point_cloud Cloud>
 void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
                    const Eigen::Vector4d& h, double thr, int num_threads,
-                   std::vector<std::uint32_t>& inliers, double& sum_d2, std::size_t& nonfinite) {
+                   std::vector<std::uint32_t>& inliers, double& sum_d2, std::size_t& nonfinite,
+                   std::vector<std::uint32_t>* rest = nullptr) {
   const std::size_t blocks = (in.n + plane_block - 1) / plane_block;
   // One worker appends to `inliers` itself (reserved, so only the pages written are ever
   // touched: a fresh page costs more than the test); several fill a vector per block. Each
   // chunk's inliers are gathered without a branch per point, then appended at once.
   const bool direct = worker_count(num_threads) == 1 || blocks == 1;
   struct Part {
-    std::vector<std::uint32_t> own;
+    std::vector<std::uint32_t> own, own_rest;
     std::vector<std::uint32_t>* out = nullptr;
+    std::vector<std::uint32_t>* rest = nullptr;
     double d2 = 0.0;
     std::size_t bad = 0;
   };
   std::vector<Part> parts(blocks);
   inliers.clear();
-  if (direct)
+  if (rest != nullptr)
+    rest->clear();
+  if (direct) {
     inliers.reserve(in.n);
+    if (rest != nullptr)
+      rest->reserve(in.n);
+  }
   struct Block {
     const PlaneInput<Cloud>* in;
     const Eigen::Vector3d* ref;
@@ -395,13 +403,16 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
           D2[j] = static_cast<double>(D[j]) * D[j];
       }
       double d2 = 0.0;
-      append_kept(
-          *part->out, len, [&](std::size_t j) { return in->id(c0 + j); },
-          [&](std::size_t j) {
-            const bool inside = M[j] != 0;
-            d2 += inside ? D2[j] : 0.0;
-            return inside;
-          });
+      const auto id = [&](std::size_t j) { return in->id(c0 + j); };
+      const auto keep = [&](std::size_t j) {
+        const bool inside = M[j] != 0;
+        d2 += inside ? D2[j] : 0.0;
+        return inside;
+      };
+      if (part->rest != nullptr)
+        append_split(*part->out, *part->rest, len, id, keep);
+      else
+        append_kept(*part->out, len, id, keep);
       part->d2 += d2;
     }
     void finish() {}
@@ -410,8 +421,13 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
   for_each_chunk(in, ref, num_threads, [&](std::size_t b, std::size_t first, std::size_t last) {
     Part& part = parts[b];
     part.out = direct ? &inliers : &part.own;
-    if (!direct)
+    if (rest != nullptr)
+      part.rest = direct ? rest : &part.own_rest;
+    if (!direct) {
       part.own.reserve(last - first);
+      if (rest != nullptr)
+        part.own_rest.reserve(last - first);
+    }
     return Block{&in,  &ref, &h,   thr,  &parts[b],
                  f(0), f(1), f(2), f(3), f4{} + static_cast<float>(thr)};
   });
@@ -424,6 +440,11 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
     inliers.reserve(total);
     for (const auto& p : parts)
       inliers.insert(inliers.end(), p.own.begin(), p.own.end());
+    if (rest != nullptr) {
+      rest->reserve(in.n - total);
+      for (const auto& p : parts)
+        rest->insert(rest->end(), p.own_rest.begin(), p.own_rest.end());
+    }
   }
   for (const auto& p : parts) {
     sum_d2 += p.d2;
@@ -433,9 +454,12 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
 
 /// `inliers_buffer` (optional) lends its capacity to the fit's inliers (remove_planes passes
 /// the buffers of the last frame's planes: a fresh page costs more than the test per point).
+/// `rest` (optional) receives, when the fit is ok, the index of every input point that is not
+/// an inlier, in input order (found in the same pass as the inliers).
 template <point_cloud Cloud>
 PlaneFit plane_ransac(const PlaneInput<Cloud>& in, const PlaneRansacParams& p,
-                      std::vector<std::uint32_t>* inliers_buffer = nullptr) {
+                      std::vector<std::uint32_t>* inliers_buffer = nullptr,
+                      std::vector<std::uint32_t>* rest = nullptr) {
   PlaneFit fit;
   if (inliers_buffer != nullptr) {
     fit.inliers.swap(*inliers_buffer);
@@ -702,7 +726,8 @@ PlaneFit plane_ransac(const PlaneInput<Cloud>& in, const PlaneRansacParams& p,
   const Eigen::Vector3d normal = plane.head<3>();
   fit.plane = oriented_plane(normal, ref - normal * plane[3]);
   double sum_d2 = 0.0;
-  plane_collect(in, ref, plane, thr, p.num_threads, fit.inliers, sum_d2, fit.skipped_nonfinite);
+  plane_collect(in, ref, plane, thr, p.num_threads, fit.inliers, sum_d2, fit.skipped_nonfinite,
+                rest);
   if (!in.indices.empty() && !std::is_sorted(fit.inliers.begin(), fit.inliers.end()))
     std::sort(fit.inliers.begin(), fit.inliers.end());
   fit.rms_distance =

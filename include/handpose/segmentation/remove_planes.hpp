@@ -100,12 +100,11 @@ double plane_span(const Cloud& cloud, const PlaneFit& fit) {
 }
 
 /// remove_planes into `out`, reusing its buffers: `in` (its ids become the remaining points;
-/// in.ids takes the buffer out.remaining had), `removed` (a mask) and `spare` (inlier buffers,
-/// which the last call's planes hand back).
+/// in.ids takes the buffer out.remaining had) and `spare` (index buffers, which the last
+/// call's planes hand back).
 template <point_cloud Cloud>
 void remove_planes_into(const Cloud& cloud, FiniteInput& in, const RemovePlanesParams& p,
-                        PlaneRemoval& out, std::vector<std::uint8_t>& removed,
-                        std::vector<std::vector<std::uint32_t>>& spare) {
+                        PlaneRemoval& out, std::vector<std::vector<std::uint32_t>>& spare) {
   for (auto& f : out.planes)
     spare.push_back(std::move(f.inliers));
   out.planes.clear();
@@ -117,44 +116,32 @@ void remove_planes_into(const Cloud& cloud, FiniteInput& in, const RemovePlanesP
        static_cast<std::size_t>(std::ceil(p.min_share * static_cast<double>(finite))), 3});
   std::vector<std::uint32_t>& remaining = out.remaining;
   remaining.swap(in.ids);
-  // A whole cloud's remaining points are ascending, as every plane's inliers are: each plane
-  // is taken out by one merge. Indices in another order go through a mask.
-  const bool ascending = in.ascending;
-  bool marked = false;
+  const auto take = [&] {
+    std::vector<std::uint32_t> b;
+    if (!spare.empty()) {
+      b = std::move(spare.back());
+      spare.pop_back();
+    }
+    return b;
+  };
   for (int k = 0; k < p.max_planes && remaining.size() >= needed; ++k) {
     PlaneRansacParams rp = p.ransac;
     rp.seed = splitmix64(p.ransac.seed + static_cast<std::uint64_t>(k));
-    std::vector<std::uint32_t> buffer;
-    if (!spare.empty()) {
-      buffer = std::move(spare.back());
-      spare.pop_back();
-    }
+    std::vector<std::uint32_t> buffer = take();
+    // The points off the plane, in the order of `remaining`, come from the same pass as its
+    // inliers: they are what remains if the plane is removed.
+    std::vector<std::uint32_t> rest = take();
     PlaneFit fit = plane_ransac(
         PlaneInput<Cloud>{cloud, std::span<const std::uint32_t>(remaining), remaining.size()}, rp,
-        &buffer);
+        &buffer, &rest);
     if (!fit.ok() || fit.inliers.size() < needed ||
         (p.min_extent > 0.0 && plane_span(cloud, fit) < p.min_extent)) {
       spare.push_back(std::move(fit.inliers));
+      spare.push_back(std::move(rest));
       break;
     }
-    if (ascending) {
-      const std::vector<std::uint32_t>& drop = fit.inliers;
-      std::size_t kept = 0, j = 0;
-      for (const std::uint32_t i : remaining) {
-        while (j < drop.size() && drop[j] < i)
-          ++j;
-        remaining[kept] = i;
-        kept += j < drop.size() && drop[j] == i ? 0 : 1;
-      }
-      remaining.resize(kept);
-    } else {
-      if (!marked)
-        removed.assign(point_count(cloud), 0);
-      marked = true;
-      for (const std::uint32_t i : fit.inliers)
-        removed[i] = 1;
-      std::erase_if(remaining, [&](std::uint32_t i) { return removed[i] != 0; });
-    }
+    remaining.swap(rest);
+    spare.push_back(std::move(rest));
     out.planes.push_back(std::move(fit));
   }
 }
@@ -162,9 +149,8 @@ void remove_planes_into(const Cloud& cloud, FiniteInput& in, const RemovePlanesP
 template <point_cloud Cloud>
 PlaneRemoval remove_planes(const Cloud& cloud, FiniteInput in, const RemovePlanesParams& p) {
   PlaneRemoval out;
-  std::vector<std::uint8_t> removed;
   std::vector<std::vector<std::uint32_t>> spare;
-  remove_planes_into(cloud, in, p, out, removed, spare);
+  remove_planes_into(cloud, in, p, out, spare);
   return out;
 }
 
@@ -178,7 +164,6 @@ PlaneRemoval remove_planes(const Cloud& cloud, FiniteInput in, const RemovePlane
 struct PlaneWorkspace {
   PlaneRemoval result;
   detail::FiniteInput input;
-  std::vector<std::uint8_t> removed;
   std::vector<std::vector<std::uint32_t>> spare;
 };
 
@@ -213,8 +198,7 @@ const PlaneRemoval& remove_planes(const Cloud& cloud, const RemovePlanesParams& 
                                   PlaneWorkspace& workspace) {
   params.validate();
   workspace.input.assign(cloud, "remove_planes");
-  detail::remove_planes_into(cloud, workspace.input, params, workspace.result, workspace.removed,
-                             workspace.spare);
+  detail::remove_planes_into(cloud, workspace.input, params, workspace.result, workspace.spare);
   return workspace.result;
 }
 
@@ -224,8 +208,7 @@ const PlaneRemoval& remove_planes(const Cloud& cloud, std::span<const std::uint3
                                   const RemovePlanesParams& params, PlaneWorkspace& workspace) {
   params.validate();
   workspace.input.assign(cloud, indices, "remove_planes");
-  detail::remove_planes_into(cloud, workspace.input, params, workspace.result, workspace.removed,
-                             workspace.spare);
+  detail::remove_planes_into(cloud, workspace.input, params, workspace.result, workspace.spare);
   return workspace.result;
 }
 
