@@ -85,8 +85,43 @@ TEST_CASE("remove_planes stops when a plane is too small", "[segmentation]") {
     finite += handpose::is_finite_point(p) ? 1 : 0;
   CHECK(none.planes.empty());
   CHECK(none.remaining.size() == finite);
+  // The first plane is fitted but too small: every finite point remains, in input order.
   const auto big = remove_planes(s.points, {.min_inliers = s.points.size()});
   CHECK(big.planes.empty());
+  CHECK(big.ok());
+  CHECK(big.remaining == none.remaining);
+  CHECK(big.skipped_nonfinite == s.points.size() - finite);
+}
+
+TEST_CASE("remove_planes: the first plane is fit_plane_ransac's on the cloud; threads",
+          "[segmentation][threads]") {
+  // The whole-cloud path fits its first plane on the cloud itself (its collect pass finds the
+  // finite points off it): the same plane and inliers as fit_plane_ransac with the seed of
+  // plane 0, and every thread count gives the same removal, whole cloud and index subset.
+  const auto& s = scene();
+  RemovePlanesParams p{.ransac = {.distance_threshold = 0.025, .seed = 7}};
+  const auto one = remove_planes(s.points, p);
+  REQUIRE(one.planes.size() == 2);
+  handpose::PlaneRansacParams first = p.ransac;
+  first.seed = handpose::splitmix64(p.ransac.seed);
+  const auto direct = handpose::fit_plane_ransac(s.points, first);
+  CHECK(one.planes[0].plane == direct.plane);
+  CHECK(one.planes[0].inliers == direct.inliers);
+  std::vector<std::uint32_t> idx;
+  for (std::uint32_t i = 0; i < s.points.size(); i += 2)
+    idx.push_back(i);
+  const auto one_sub = remove_planes(s.points, idx, p);
+  for (const int threads : {2, 3}) {
+    p.ransac.num_threads = threads;
+    const auto many = remove_planes(s.points, p);
+    CHECK(many.remaining == one.remaining);
+    REQUIRE(many.planes.size() == one.planes.size());
+    for (std::size_t k = 0; k < many.planes.size(); ++k) {
+      CHECK(many.planes[k].plane == one.planes[k].plane);
+      CHECK(many.planes[k].inliers == one.planes[k].inliers);
+    }
+    CHECK(remove_planes(s.points, idx, p).remaining == one_sub.remaining);
+  }
 }
 
 TEST_CASE("remove_planes keeps a plane narrower than min_extent (an open hand up close)",
@@ -150,8 +185,8 @@ TEST_CASE("remove_planes on an index subset keeps its order; bad input", "[segme
   CHECK(std::is_sorted(r.remaining.rbegin(), r.remaining.rend()));  // the input's order
   CHECK(share_remaining(r.remaining, ht::Part::hand) > 0.99);
 
-  // `remaining` is exactly the finite input without the planes' inliers, in the input's order:
-  // ascending input (planes taken out by merging) and descending (through a mask) alike.
+  // `remaining` is exactly the finite input without the planes' inliers, in the input's order,
+  // for the whole cloud and for ascending and descending index subsets alike.
   const auto expected = [&](const handpose::PlaneRemoval& removal,
                             const std::vector<std::uint32_t>& input) {
     std::vector<std::uint8_t> on_plane(s.points.size(), 0);

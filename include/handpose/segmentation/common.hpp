@@ -87,19 +87,19 @@ void append_kept(std::vector<std::uint32_t>& out, std::size_t len, Id&& id, Keep
   out.insert(out.end(), buf, buf + k);
 }
 
-/// append_kept() into `kept`, and every other id into `rest`, in one pass.
-template <class Id, class Keep>
+/// append_kept() into `kept`, and into `rest` every id with to_rest(j) (those not kept, or
+/// fewer), in one pass.
+template <class Id, class Keep, class ToRest>
 void append_split(std::vector<std::uint32_t>& kept, std::vector<std::uint32_t>& rest,
-                  std::size_t len, Id&& id, Keep&& keep) {
+                  std::size_t len, Id&& id, Keep&& keep, ToRest&& to_rest) {
   std::uint32_t a[kept_chunk], b[kept_chunk];
   std::size_t ka = 0, kb = 0;
   for (std::size_t j = 0; j < len; ++j) {
     const auto v = static_cast<std::uint32_t>(id(j));
-    const bool k = keep(j);
     a[ka] = v;
     b[kb] = v;
-    ka += k ? 1 : 0;
-    kb += k ? 0 : 1;
+    ka += keep(j) ? 1 : 0;
+    kb += to_rest(j) ? 1 : 0;
   }
   kept.insert(kept.end(), a, a + ka);
   rest.insert(rest.end(), b, b + kb);

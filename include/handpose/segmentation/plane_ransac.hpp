@@ -325,7 +325,7 @@ std::vector<PlaneMoments> plane_moments(const PlaneInput<Cloud>& in, const Eigen
 /// The indices of the points within thr of a plane (relative to ref), ascending in input
 /// order, their sum of squared distances, and the non-finite points. Float decides, except
 /// within its rounding of the threshold, where double does on the same coordinates. `rest`
-/// (optional) receives every other input point's index, in input order.
+/// (optional) receives every other finite input point's index, in input order.
 template <point_cloud Cloud>
 void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
                    const Eigen::Vector4d& h, double thr, int num_threads,
@@ -362,6 +362,7 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
     void operator()(std::size_t c0, std::size_t len, const float* X, const float* Y,
                     const float* Z) {
       alignas(16) std::int32_t M[plane_chunk];
+      alignas(16) std::int32_t F[plane_chunk];  // finite
       alignas(16) float D[plane_chunk];
       alignas(16) double D2[plane_chunk];
       i4 bad{};
@@ -380,7 +381,9 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
         const f4 ax = x < f4{} ? -x : x, ay = y < f4{} ? -y : y, az = z < f4{} ? -z : z;
         near_any |= ag <= tiny * (f4{} + 1.0f + ax + ay + az);
         // Non-finite: x - x is not 0 for NaN or infinity.
-        bad -= ~(((x - x) == f4{}) & ((y - y) == f4{}) & ((z - z) == f4{}));
+        const i4 finite = ((x - x) == f4{}) & ((y - y) == f4{}) & ((z - z) == f4{});
+        std::memcpy(F + j, &finite, sizeof finite);
+        bad -= ~finite;
       }
       // The padding lanes of a short chunk are NaN: not holes of the cloud.
       part->bad +=
@@ -410,7 +413,8 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
         return inside;
       };
       if (part->rest != nullptr)
-        append_split(*part->out, *part->rest, len, id, keep);
+        append_split(*part->out, *part->rest, len, id, keep,
+                     [&](std::size_t j) { return M[j] == 0 && F[j] != 0; });
       else
         append_kept(*part->out, len, id, keep);
       part->d2 += d2;
@@ -454,8 +458,8 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
 
 /// `inliers_buffer` (optional) lends its capacity to the fit's inliers (remove_planes passes
 /// the buffers of the last frame's planes: a fresh page costs more than the test per point).
-/// `rest` (optional) receives, when the fit is ok, the index of every input point that is not
-/// an inlier, in input order (found in the same pass as the inliers).
+/// `rest` (optional) receives, when the fit is ok, the index of every finite input point that
+/// is not an inlier, in input order (found in the same pass as the inliers).
 template <point_cloud Cloud>
 PlaneFit plane_ransac(const PlaneInput<Cloud>& in, const PlaneRansacParams& p,
                       std::vector<std::uint32_t>* inliers_buffer = nullptr,

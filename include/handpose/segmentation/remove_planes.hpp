@@ -99,23 +99,19 @@ double plane_span(const Cloud& cloud, const PlaneFit& fit) {
   return *hi - low;
 }
 
-/// remove_planes into `out`, reusing its buffers: `in` (its ids become the remaining points;
-/// in.ids takes the buffer out.remaining had) and `spare` (index buffers, which the last
-/// call's planes hand back).
+/// remove_planes into `out`, reusing its buffers: `in` (the finite input; its ids become the
+/// remaining points, and in.ids takes the buffer out.remaining had) and `spare` (index
+/// buffers, which the last call's planes hand back). With `from_cloud` the input is the whole
+/// cloud and `in` is filled only if needed: the first plane is fitted on the cloud itself (it
+/// skips holes as fit_plane_ransac does), and its collect pass finds the finite points off it,
+/// so no pass of its own looks for the finite points.
 template <point_cloud Cloud>
-void remove_planes_into(const Cloud& cloud, FiniteInput& in, const RemovePlanesParams& p,
-                        PlaneRemoval& out, std::vector<std::vector<std::uint32_t>>& spare) {
+void remove_planes_into(const Cloud& cloud, FiniteInput& in, bool from_cloud,
+                        const RemovePlanesParams& p, PlaneRemoval& out,
+                        std::vector<std::vector<std::uint32_t>>& spare) {
   for (auto& f : out.planes)
     spare.push_back(std::move(f.inliers));
   out.planes.clear();
-  out.skipped_nonfinite = in.skipped_nonfinite;
-  out.status = in.ids.empty() ? Status::too_few_points : Status::ok;
-  const std::size_t finite = in.ids.size();
-  const auto needed = std::max<std::size_t>(
-      {p.min_inliers,
-       static_cast<std::size_t>(std::ceil(p.min_share * static_cast<double>(finite))), 3});
-  std::vector<std::uint32_t>& remaining = out.remaining;
-  remaining.swap(in.ids);
   const auto take = [&] {
     std::vector<std::uint32_t> b;
     if (!spare.empty()) {
@@ -124,25 +120,69 @@ void remove_planes_into(const Cloud& cloud, FiniteInput& in, const RemovePlanesP
     }
     return b;
   };
-  for (int k = 0; k < p.max_planes && remaining.size() >= needed; ++k) {
+  std::vector<std::uint32_t>& remaining = out.remaining;
+  std::size_t needed = 0;
+  const auto set_finite = [&](std::size_t finite, std::size_t nonfinite) {
+    out.skipped_nonfinite = nonfinite;
+    out.status = finite == 0 ? Status::too_few_points : Status::ok;
+    needed = std::max<std::size_t>(
+        {p.min_inliers,
+         static_cast<std::size_t>(std::ceil(p.min_share * static_cast<double>(finite))), 3});
+  };
+  // Fits plane k on `input` (the points `remaining` holds, or the whole cloud); when it holds
+  // enough points it is removed and `remaining` becomes the finite points off it.
+  enum class Peel { removed, kept, not_fitted };
+  const auto peel = [&](int k, const PlaneInput<Cloud>& input, bool whole) {
     PlaneRansacParams rp = p.ransac;
     rp.seed = splitmix64(p.ransac.seed + static_cast<std::uint64_t>(k));
     std::vector<std::uint32_t> buffer = take();
-    // The points off the plane, in the order of `remaining`, come from the same pass as its
-    // inliers: they are what remains if the plane is removed.
+    // The points off the plane, in input order, come from the same pass as its inliers.
     std::vector<std::uint32_t> rest = take();
-    PlaneFit fit = plane_ransac(
-        PlaneInput<Cloud>{cloud, std::span<const std::uint32_t>(remaining), remaining.size()}, rp,
-        &buffer, &rest);
-    if (!fit.ok() || fit.inliers.size() < needed ||
-        (p.min_extent > 0.0 && plane_span(cloud, fit) < p.min_extent)) {
+    PlaneFit fit = plane_ransac(input, rp, &buffer, &rest);
+    Peel result = Peel::removed;
+    if (!fit.ok()) {
+      result = Peel::not_fitted;
+    } else {
+      if (whole)
+        set_finite(fit.inliers.size() + rest.size(), fit.skipped_nonfinite);
+      if (fit.inliers.size() < needed ||
+          (p.min_extent > 0.0 && plane_span(cloud, fit) < p.min_extent)) {
+        result = Peel::kept;
+        if (whole) {  // every finite point remains: the plane's and the others, merged
+          remaining.resize(fit.inliers.size() + rest.size());
+          std::merge(fit.inliers.begin(), fit.inliers.end(), rest.begin(), rest.end(),
+                     remaining.begin());
+        }
+      }
+    }
+    if (result != Peel::removed) {
       spare.push_back(std::move(fit.inliers));
       spare.push_back(std::move(rest));
-      break;
+      return result;
     }
     remaining.swap(rest);
     spare.push_back(std::move(rest));
     out.planes.push_back(std::move(fit));
+    return result;
+  };
+  int k = 0;
+  if (from_cloud && p.max_planes > 0) {
+    const Peel first = peel(0, PlaneInput<Cloud>{cloud, {}, point_count(cloud)}, true);
+    if (first == Peel::kept)
+      return;
+    k = first == Peel::removed ? 1 : 0;
+  }
+  if (k == 0) {  // no plane yet: start from the finite points
+    if (from_cloud)
+      in.assign(cloud, "remove_planes");
+    remaining.swap(in.ids);
+    set_finite(remaining.size(), in.skipped_nonfinite);
+  }
+  for (; k < p.max_planes && remaining.size() >= needed; ++k) {
+    const PlaneInput<Cloud> input{cloud, std::span<const std::uint32_t>(remaining),
+                                  remaining.size()};
+    if (peel(k, input, false) != Peel::removed)
+      break;
   }
 }
 
@@ -150,7 +190,7 @@ template <point_cloud Cloud>
 PlaneRemoval remove_planes(const Cloud& cloud, FiniteInput in, const RemovePlanesParams& p) {
   PlaneRemoval out;
   std::vector<std::vector<std::uint32_t>> spare;
-  remove_planes_into(cloud, in, p, out, spare);
+  remove_planes_into(cloud, in, false, p, out, spare);
   return out;
 }
 
@@ -166,20 +206,6 @@ struct PlaneWorkspace {
   detail::FiniteInput input;
   std::vector<std::vector<std::uint32_t>> spare;
 };
-
-/// Background subtraction: fits the dominant plane (fit_plane_ransac), removes its inliers,
-/// and repeats on what is left, up to max_planes planes, while a plane still holds at least
-/// min_inliers points and min_share of the finite input. Returns the indices that remain.
-/// @code
-///   const auto bg = handpose::remove_planes(frame, {.ransac = {.distance_threshold = 0.015}});
-///   const auto clusters = handpose::cluster_dbscan(frame, bg.remaining, {.eps = 0.02});
-/// @endcode
-template <point_cloud Cloud>
-[[nodiscard]] PlaneRemoval remove_planes(const Cloud& cloud,
-                                         const RemovePlanesParams& params = {}) {
-  params.validate();
-  return detail::remove_planes(cloud, detail::FiniteInput::of(cloud, "remove_planes"), params);
-}
 
 /// The same on cloud[indices]; `remaining` are cloud indices, in the order of `indices`.
 /// @throws std::invalid_argument for an index out of range
@@ -197,8 +223,11 @@ template <point_cloud Cloud>
 const PlaneRemoval& remove_planes(const Cloud& cloud, const RemovePlanesParams& params,
                                   PlaneWorkspace& workspace) {
   params.validate();
-  workspace.input.assign(cloud, "remove_planes");
-  detail::remove_planes_into(cloud, workspace.input, params, workspace.result, workspace.spare);
+  if (point_count(cloud) > std::numeric_limits<std::uint32_t>::max())
+    throw std::invalid_argument(
+        "remove_planes: clouds of more than 2^32 - 1 points are not supported");
+  detail::remove_planes_into(cloud, workspace.input, true, params, workspace.result,
+                             workspace.spare);
   return workspace.result;
 }
 
@@ -208,8 +237,24 @@ const PlaneRemoval& remove_planes(const Cloud& cloud, std::span<const std::uint3
                                   const RemovePlanesParams& params, PlaneWorkspace& workspace) {
   params.validate();
   workspace.input.assign(cloud, indices, "remove_planes");
-  detail::remove_planes_into(cloud, workspace.input, params, workspace.result, workspace.spare);
+  detail::remove_planes_into(cloud, workspace.input, false, params, workspace.result,
+                             workspace.spare);
   return workspace.result;
+}
+
+/// Background subtraction: fits the dominant plane (fit_plane_ransac), removes its inliers,
+/// and repeats on what is left, up to max_planes planes, while a plane still holds at least
+/// min_inliers points and min_share of the finite input. Returns the indices that remain.
+/// @code
+///   const auto bg = handpose::remove_planes(frame, {.ransac = {.distance_threshold = 0.015}});
+///   const auto clusters = handpose::cluster_dbscan(frame, bg.remaining, {.eps = 0.02});
+/// @endcode
+template <point_cloud Cloud>
+[[nodiscard]] PlaneRemoval remove_planes(const Cloud& cloud,
+                                         const RemovePlanesParams& params = {}) {
+  PlaneWorkspace workspace;
+  (void)remove_planes(cloud, params, workspace);
+  return std::move(workspace.result);
 }
 
 }  // namespace handpose
