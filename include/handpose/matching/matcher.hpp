@@ -204,6 +204,7 @@ struct PreparedTemplate {
   /// Over `cloud`, in the model's frame: the score's data -> template distances are found
   /// there (rigid motions keep distances), so no tree is built per frame.
   std::unique_ptr<KdTree<std::vector<Eigen::Vector3f>>> tree;
+  ModelPoints model;  ///< `cloud` as ICP takes it (centred, in Morton order), made once
 };
 
 /// Relative motion between two poses: the SE(3) step from a to b, as an isometry.
@@ -249,6 +250,7 @@ class PoseMatcher {
         pt.lo = pt.lo.cwiseMin(q.cast<double>());
         pt.hi = pt.hi.cwiseMax(q.cast<double>());
       }
+      pt.model.assign(pt.cloud);
       prepared_.push_back(std::move(pt));
       // After the move: the tree refers to the cloud where it stays (prepared_ is reserved,
       // and moving the matcher moves the vector's buffer, not its elements).
@@ -514,9 +516,7 @@ class PoseMatcher {
     IcpParams ip = p_.track;
     ip.num_threads = 1;
     const auto& engine = clusters_[static_cast<std::size_t>(k)].icp_engine();
-    auto& scratch = detail::icp_scratch();
-    scratch.model.assign(prepared_[tpl].cloud);
-    return judge(tpl, k, engine.run(scratch.model, from, ip, scratch.ws));
+    return judge(tpl, k, engine.run(prepared_[tpl].model, from, ip, detail::icp_scratch().ws));
   }
 
   static void set_probabilities(std::vector<Candidate>& cs) {
