@@ -183,6 +183,7 @@ class EpsGrid {
     const auto advance = [&](std::size_t p, std::uint64_t bound) {
       const std::uint64_t* k = cell_key_.data();
       for (;;) {
+        static_assert(key_pad == 4, "four keys compared a step, four sentinels");
         const std::size_t steps = std::size_t{k[p] < bound} + std::size_t{k[p + 1] < bound} +
                                   std::size_t{k[p + 2] < bound} + std::size_t{k[p + 3] < bound};
         p += steps;
@@ -193,8 +194,8 @@ class EpsGrid {
     run_range_.resize(cells);
     runs_.reserve(cells * 4);
     for (std::size_t c = 0; c < cells; ++c) {
-      // The cells of one super-row at one x (up to 4) share their runs.
-      if (c > 0 && (cell_key_[c] >> 2) == (cell_key_[c - 1] >> 2)) {
+      // The cells of one group share their runs.
+      if (c > 0 && same_group(c - 1, c)) {
         run_range_[c] = run_range_[c - 1];
         continue;
       }
@@ -315,12 +316,12 @@ class EpsGrid {
     const float gz = gap(fz_[s], q.z);
     return gx * gx + gy * gy + gz * gz;
   }
-  /// 0 when cells a and b are within one cell of each other on every axis; 1 when farther
-  /// but their boxes are within eps; 2 when no point of one is within eps of the other.
   /// Cell c's coordinates on the grid.
   [[nodiscard]] std::int32_t cell_x(std::size_t c) const { return cell_pos_[c].x; }
   [[nodiscard]] std::int32_t cell_y(std::size_t c) const { return cell_pos_[c].y; }
   [[nodiscard]] std::int32_t cell_z(std::size_t c) const { return cell_pos_[c].z; }
+  /// 0 when cells a and b are within one cell of each other on every axis; 1 when farther
+  /// but their boxes are within eps; 2 when no point of one is within eps of the other.
   [[nodiscard]] int cell_reach(std::size_t a, std::size_t b) const {
     // Offsets -reach_table .. reach_side - 1 - reach_table map to 0 .. reach_side - 1 (a power
     // of two), so one test of the OR catches every offset off the table, negative ones too.
@@ -344,9 +345,13 @@ class EpsGrid {
   /// super-row at one x and share their runs.
   [[nodiscard]] std::size_t group_end(std::size_t c) const {
     std::size_t e = c + 1;
-    while ((cell_key_[e] >> 2) == (cell_key_[c] >> 2))  // the sentinel ends it
+    while (same_group(c, e))  // the sentinel ends it
       ++e;
     return e;
+  }
+  /// Whether cells a and b (or a sentinel) lie in one super-row at one x.
+  [[nodiscard]] bool same_group(std::size_t a, std::size_t b) const {
+    return (cell_key_[a] >> 2) == (cell_key_[b] >> 2);
   }
   /// The runs of cells that hold every point within eps of any point of cell c (c's own run
   /// first; a few cells farther than eps come along).

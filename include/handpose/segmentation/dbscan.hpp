@@ -130,7 +130,7 @@ struct DbscanScratch {
   EpsGrid grid;
   DisjointSets sets;
   std::vector<std::uint8_t> core, cell_core;
-  std::vector<std::uint32_t> cell_of, nearest, near_cells;
+  std::vector<std::uint32_t> cell_of, joined, near_cells;
 };
 
 /// Exact DBSCAN on the grid; labels per position in the input, -1 noise (components keyed by
@@ -284,7 +284,7 @@ Clustering dbscan(const Cloud& cloud, const FiniteInput& in, double eps, std::si
   const auto root_of = [&](std::uint32_t s) {
     return clique ? sets.find(cell_of[s]) : sets.find(s);
   };
-  std::vector<std::uint32_t>& joined = w.nearest;
+  std::vector<std::uint32_t>& joined = w.joined;
   joined.assign(n, none);  // a non-core point's component root
   std::vector<std::uint32_t>& near_cells = w.near_cells;
   for (std::size_t g0 = 0; g0 < cells;) {
