@@ -374,8 +374,10 @@ class PoseMatcher {
       }
       cc.centroid /= static_cast<double>(cc.points.size());
       cc.extent = (hi - lo).maxCoeff();
-      if (cc.extent > p_.max_cluster_extent)
+      if (cc.extent > p_.max_cluster_extent) {
+        spare_points_.push_back(std::move(cc.points));  // too wide (a wall), its buffer kept
         continue;
+      }
       clusters_.push_back(std::move(cc));
     }
     // Trees over the kept clusters (their point vectors no longer move).
