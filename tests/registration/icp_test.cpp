@@ -1,5 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <type_traits>
 #include <numbers>
 #include <vector>
 
@@ -291,4 +294,29 @@ TEST_CASE("rmse and model probabilities follow the paper", "[icp]") {
   CHECK(handpose::model_probabilities({}).empty());
   const std::vector<double> bad = {0.01, -1.0};
   CHECK_THROWS_AS(handpose::model_probabilities(bad), std::invalid_argument);
+}
+
+TEST_CASE("IcpEngine::any_within agrees with brute force, near the data and far from it", "[icp]") {
+  // Near queries are answered by the grid, far ones (the ball too wide for it) by the kd-tree.
+  const SurfacePair s = hand_pair(3, 10 * deg, 0.02, 500, 5000);
+  const KdTree tree(s.data);
+  const handpose::detail::IcpEngine<std::decay_t<decltype(s.data)>> engine(tree);
+  handpose::Rng rng(11);
+  std::size_t near = 0, far = 0;
+  for (int q = 0; q < 2000; ++q) {
+    const Eigen::Vector3d base = s.data[rng.below(s.data.size())].cast<double>();
+    const double spread = q % 2 == 0 ? 0.01 : 0.3;
+    const Eigen::Vector3d p =
+        base + spread * Eigen::Vector3d(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5);
+    const double r = q % 3 == 0 ? 0.002 : (q % 3 == 1 ? 0.02 : 0.2);
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& d : s.data)
+      best = std::min(best, (d.cast<double>() - p).norm());
+    if (std::abs(best - r) < 1e-5)
+      continue;  // within float rounding of the radius: either answer is right
+    (best <= r ? near : far) += 1;
+    REQUIRE(engine.any_within(p, r) == (best <= r));
+  }
+  CHECK(near > 100);
+  CHECK(far > 100);
 }
