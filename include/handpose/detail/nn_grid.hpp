@@ -583,20 +583,48 @@ class NnGrid {
         cur[h] += step;
       }
     }
-    std::int32_t best_slot = -1;
-    for (int h = 0; h < A; ++h) {
-      for (int k = 0; k < W; ++k) {
-        const float v = vmin[h][k];
-        const std::int32_t sl = slot[h][k];
-        if (sl >= 0 && (v < best_d2 || (v == best_d2 && best_slot >= 0 && sl < best_slot))) {
-          best_d2 = v;
-          best_slot = sl;
-        }
-      }
+    // The lane minima, reduced in registers (a scalar pass over the lanes, with a branch
+    // each, cost a third of the scan). A lane that found nothing still holds the bound, so
+    // the minimum is below best_d2 only when some point is; ties go to the lowest slot.
+    vf m = vmin[0];
+    vi sl = slot[0];
+    for (int h = 1; h < A; ++h) {
+      const vi take = (vmin[h] < m) | ((vmin[h] == m) & (slot[h] < sl));
+      m = reinterpret_cast<vf>((reinterpret_cast<vi>(vmin[h]) & take) |
+                               (reinterpret_cast<vi>(m) & ~take));
+      sl = (slot[h] & take) | (sl & ~take);
     }
-    if (best_slot >= 0) {
-      const auto k = static_cast<std::size_t>(best_slot);
-      best = Point{s.xs[k], s.ys[k], s.zs[k], s.ids[k]};
+    vf all = m;
+    lanes_min(all);
+    if (!(all[0] < best_d2))
+      return;
+    const vi at = m == all;
+    vi lowest = (sl & at) | ((vi{} + std::numeric_limits<std::int32_t>::max()) & ~at);
+    lanes_min(lowest);
+    const auto k = static_cast<std::size_t>(lowest[0]);
+    best_d2 = all[0];
+    best = Point{s.xs[k], s.ys[k], s.zs[k], s.ids[k]};
+  }
+
+  // Sets every lane of v to the minimum of its lanes (float or int32 lanes, 4 or 8 of them).
+  // In place: a vector passed by value would change the ABI of this baseline-ISA function.
+  template <class V>
+  [[gnu::always_inline]] static inline void lanes_min(V& v) {
+    constexpr std::size_t lanes = sizeof(V) / 4;
+    static_assert(lanes == 4 || lanes == 8);
+    const auto take_min = [&v](const V& b) {
+      const auto lt = b < v;
+      using M = decltype(lt);
+      v = reinterpret_cast<V>((reinterpret_cast<const M&>(b) & lt) |
+                              (reinterpret_cast<const M&>(v) & ~lt));
+    };
+    if constexpr (lanes == 8) {
+      take_min(__builtin_shufflevector(v, v, 4, 5, 6, 7, 0, 1, 2, 3));
+      take_min(__builtin_shufflevector(v, v, 2, 3, 0, 1, 6, 7, 4, 5));
+      take_min(__builtin_shufflevector(v, v, 1, 0, 3, 2, 5, 4, 7, 6));
+    } else {
+      take_min(__builtin_shufflevector(v, v, 2, 3, 0, 1));
+      take_min(__builtin_shufflevector(v, v, 1, 0, 3, 2));
     }
   }
 
