@@ -57,7 +57,8 @@ struct RigidMoments {
   double sum_ss = 0.0;                               ///< sum w |s|^2
   double sum_tt = 0.0;                               ///< sum w |t|^2
 
-  void add(const Eigen::Vector3d& s, const Eigen::Vector3d& t, double w = 1.0) {
+  [[gnu::always_inline]] inline void add(const Eigen::Vector3d& s, const Eigen::Vector3d& t,
+                                         double w = 1.0) {
     weight += w;
     ++pairs;
     sum_s += w * s;
