@@ -33,12 +33,13 @@ struct Options {
   int frames = 0;
   int threads = 2;
   std::string json;
+  bool log = false;  // one line per frame on stderr
 };
 
 [[noreturn]] void usage(const char* msg) {
   std::fprintf(stderr,
                "evaluate: %s\nusage: evaluate [--sequences a,b,...] [--seed N] [--hand-distance M]"
-               " [--noise-scale S] [--frames N] [--threads N] [--json FILE]\n",
+               " [--noise-scale S] [--frames N] [--threads N] [--json FILE] [--log]\n",
                msg);
   std::exit(2);
 }
@@ -69,6 +70,8 @@ Options parse(int argc, char** argv) {
       o.threads = std::stoi(value());
     } else if (a == "--json") {
       o.json = value();
+    } else if (a == "--log") {
+      o.log = true;
     } else {
       usage(("unknown option " + a).c_str());
     }
@@ -107,7 +110,22 @@ Report run(const std::string& name, const Options& o, const handpose::TemplateSe
       r.matching += res.timings_ms.matching;
       r.total += res.timings_ms.total;
     }
-    r.add(res, seq.frames[i].truth);
+    const auto& truth = seq.frames[i].truth;
+    r.add(res, truth);
+    if (o.log) {
+      // frame, truth (gesture, touching), state, then per track: role, template, errors.
+      std::fprintf(stderr, "%s %3zu truth %-14s%s state %-11s", name.c_str(), i,
+                   truth.gesture.c_str(), truth.touching ? " touching" : "         ",
+                   handpose::state_name(res.state));
+      for (const auto& t : res.tracks) {
+        const bool hand = t.role == "hand";
+        const Eigen::Isometry3d& T = hand ? truth.T_camera_hand : truth.T_camera_object;
+        const double mm = (t.T_camera_model.translation() - T.translation()).norm() * 1e3;
+        std::fprintf(stderr, " | %s %s %.1f mm rmse %.2f mm fit %.2f", t.role.c_str(),
+                     t.template_name.c_str(), mm, t.rmse * 1e3, t.fitness);
+      }
+      std::fprintf(stderr, "\n");
+    }
   }
   return r;
 }
