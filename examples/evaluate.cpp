@@ -121,8 +121,8 @@ Report run(const std::string& name, const Options& o, const handpose::TemplateSe
         const bool hand = t.role == "hand";
         const Eigen::Isometry3d& T = hand ? truth.T_camera_hand : truth.T_camera_object;
         const double mm = (t.T_camera_model.translation() - T.translation()).norm() * 1e3;
-        std::fprintf(stderr, " | %s %s %.1f mm rmse %.2f mm fit %.2f", t.role.c_str(),
-                     t.template_name.c_str(), mm, t.rmse * 1e3, t.fitness);
+        std::fprintf(stderr, " | %s %s %.1f mm rmse %.2f mm score %.2f mm fit %.2f", t.role.c_str(),
+                     t.template_name.c_str(), mm, t.rmse * 1e3, t.score * 1e3, t.fitness);
       }
       std::fprintf(stderr, "\n");
     }

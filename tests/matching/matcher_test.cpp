@@ -281,3 +281,43 @@ TEST_CASE("thresholds grow with depth as the Kinect's noise does (a hand at 2.5 
   p.noise_reference_depth = -1.0;
   CHECK_THROWS_AS(HandPoseEstimator(only({"palm"}), p), std::invalid_argument);
 }
+
+TEST_CASE("a gesture track's loss bound follows the depth noise down too (a hand at 1.2 m)",
+          "[matching]") {
+  // The gestures sequence at 1.2 m, from gun (frame 50) into approach_1 (frame 60 on). The
+  // right gesture fits there to 2-3 mm; a wrong one left from the change fits to 7-9 mm,
+  // inside the 15 mm bound of 1.8 m but not inside 0.44 x 15 mm, the bound at 1.2 m.
+  hs::TemplateParams tp;
+  tp.distance = 1.2;
+  const TemplateSet near = hs::make_templates(tp);
+  TemplateSet set;
+  for (const char* n : {"gun", "fist", "approach_1"})
+    set.add(near.at(n));
+  const auto seq = hs::make_sequence("gestures", {.seed = 1, .hand_distance = 1.2});
+  const auto share_right = [&](const EstimatorParams& p) {
+    HandPoseEstimator est(set, p);
+    int right = 0;
+    int counted = 0;
+    for (std::size_t i = 50; i < 90; ++i) {
+      const auto& r = est.process(seq.render(i).points);
+      const auto& truth = seq.frames[i].truth;
+      if (i < 66 || truth.gesture != "approach_1")
+        continue;
+      ++counted;
+      const Track* h = r.track("hand");
+      right += h != nullptr && h->template_name == "approach_1" &&
+                       translation_error(*h, truth.T_camera_hand) < 0.01
+                   ? 1
+                   : 0;
+    }
+    REQUIRE(counted >= 10);
+    return static_cast<double>(right) / counted;
+  };
+  EstimatorParams p = gesture_params();
+  CHECK(share_right(p) > 0.9);
+  // The bound held at its 1.8 m value (loss_depth at the hand's depth): the wrong fit stays.
+  p.matcher.loss_depth = 1.2;
+  CHECK(share_right(p) < 0.5);
+  p.matcher.loss_depth = 0.0;
+  CHECK_THROWS_WITH(HandPoseEstimator(set, p), Contains("loss_depth"));
+}

@@ -95,9 +95,11 @@ struct MatcherParams {
   // The tracking module (beyond the paper); each part switchable.
   bool predict = true;  ///< constant velocity on SE(3) before ICP
   bool detect_loss = true;
-  /// [m] a track whose score passes this is lost; scaled by (z / 1.8 m)^2 beyond 1.8 m, as
-  /// the Kinect's depth noise grows (z the track's depth).
+  /// [m] a track whose score passes this at loss_depth is lost. For gestures (Algorithm 2)
+  /// the bound follows the Kinect's depth noise: (z / loss_depth)^2 times this at the track's
+  /// depth z (down to 0.3 times); in grasping (Algorithm 3) it only grows beyond loss_depth.
   double loss_score = 0.015;
+  double loss_depth = 1.8;  ///< [m]
   double min_fitness = 0.5;  ///< ... or whose share of matched template points falls below
   double max_speed = 4.0;    ///< [m/s] ... or that jumps faster than a hand moves
   double frame_interval = 1.0 / 30.0;  ///< [s]
@@ -116,8 +118,8 @@ struct MatcherParams {
     track.validate();
     if (num_threads < 0)
       throw std::invalid_argument("MatcherParams: num_threads must be >= 0");
-    if (!(loss_score > 0.0))
-      throw std::invalid_argument("MatcherParams: loss_score must be > 0");
+    if (!(loss_score > 0.0) || !(loss_depth > 0.0))
+      throw std::invalid_argument("MatcherParams: loss_score and loss_depth must be > 0");
     if (!(min_fitness >= 0.0 && min_fitness <= 1.0))
       throw std::invalid_argument("MatcherParams: min_fitness must be in [0, 1]");
     if (!(max_speed > 0.0) || !(frame_interval > 0.0))
@@ -317,6 +319,7 @@ class PoseMatcher {
   }
 
  private:
+  static constexpr double min_loss_scale = 0.3;  // the loss bound's floor, as a share
   struct TrackMemory {
     bool active = false;
     std::size_t tpl = 0;  // the reported template
@@ -546,8 +549,18 @@ class PoseMatcher {
       return false;
     if (!p_.detect_loss)
       return true;
+    // The Kinect's depth noise grows with z^2: a gesture's residual at a true fit is mostly
+    // that noise, so its bound follows it both ways (a wrong gesture that fits a near hand to
+    // 7 mm is no track at 1.2 m, where the right one fits to 2-3 mm). In a grasping scene
+    // the hand reaches for, touches and holds the object, which hides parts of each from the
+    // camera and merges their clusters: there residuals are larger at any depth, so the
+    // bound only grows.
     const double z = c.T_camera_model.translation().z();
-    const double bound = p_.loss_score * std::max(1.0, z * z / (1.8 * 1.8));
+    const double depth = z * z / (p_.loss_depth * p_.loss_depth);
+    const Template* t = set_.find(c.template_name);
+    const bool gesture = !grasping_ && t != nullptr && t->kind == TemplateKind::gesture;
+    const double bound =
+        p_.loss_score * (gesture ? std::max(min_loss_scale, depth) : std::max(1.0, depth));
     if (c.score > bound || c.fitness < p_.min_fitness)
       return false;
     if (m != nullptr && m->active && predicted != nullptr) {
