@@ -314,10 +314,43 @@ TEST_CASE("a gesture track's loss bound follows the depth noise down too (a hand
     return static_cast<double>(right) / counted;
   };
   EstimatorParams p = gesture_params();
+  p.matcher.second_start_step = std::numeric_limits<double>::infinity();  // this alone
   CHECK(share_right(p) > 0.9);
   // The bound held at its 1.8 m value (loss_depth at the hand's depth): the wrong fit stays.
   p.matcher.loss_depth = 1.2;
   CHECK(share_right(p) < 0.5);
   p.matcher.loss_depth = 0.0;
   CHECK_THROWS_WITH(HandPoseEstimator(set, p), Contains("loss_depth"));
+}
+
+TEST_CASE("a track that slides fast is checked from its last pose (doubled noise)", "[matching]") {
+  // The gestures sequence with doubled noise, from gun (frame 50) into approach_1 (60 on).
+  // After the change the fit slides along the forearm and the constant-velocity start carries
+  // it further each frame (9 cm off by frame 80 here) while its score stays inside the bound;
+  // ICP from the last pose as a second start keeps it on the hand.
+  TemplateSet set;
+  for (const auto& t : all_templates().templates) {
+    if (t.kind == TemplateKind::gesture)
+      set.add(t);
+  }
+  const auto seq = hs::make_sequence("gestures", {.seed = 1, .noise_scale = 2.0});
+  const auto worst_error = [&](const EstimatorParams& p) {
+    HandPoseEstimator est(set, p);
+    double worst = 0.0;
+    for (std::size_t i = 50; i < 80; ++i) {
+      const auto& r = est.process(seq.render(i).points);
+      const Track* h = r.track("hand");
+      REQUIRE(h != nullptr);
+      if (i >= 70)
+        worst = std::max(worst, translation_error(*h, seq.frames[i].truth.T_camera_hand));
+    }
+    return worst;
+  };
+  EstimatorParams p = gesture_params();
+  p.matcher.seed = 1;
+  CHECK(worst_error(p) < 0.03);
+  p.matcher.second_start_step = std::numeric_limits<double>::infinity();
+  CHECK(worst_error(p) > 0.05);
+  p.matcher.second_start_step = 0.0;
+  CHECK_THROWS_WITH(HandPoseEstimator(set, p), Contains("second_start_step"));
 }

@@ -94,6 +94,9 @@ struct MatcherParams {
 
   // The tracking module (beyond the paper); each part switchable.
   bool predict = true;  ///< constant velocity on SE(3) before ICP
+  /// [m] a prediction that moves a track farther than this in one frame is checked against
+  /// ICP from the track's last pose (a sliding fit accelerates itself); infinity = never.
+  double second_start_step = 0.02;
   bool detect_loss = true;
   /// [m] a track whose score passes this at loss_depth is lost. For gestures (Algorithm 2)
   /// the bound follows the Kinect's depth noise: (z / loss_depth)^2 times this at the track's
@@ -118,6 +121,8 @@ struct MatcherParams {
     track.validate();
     if (num_threads < 0)
       throw std::invalid_argument("MatcherParams: num_threads must be >= 0");
+    if (!(second_start_step > 0.0))
+      throw std::invalid_argument("MatcherParams: second_start_step must be > 0");
     if (!(loss_score > 0.0) || !(loss_depth > 0.0))
       throw std::invalid_argument("MatcherParams: loss_score and loss_depth must be > 0");
     if (!(min_fitness >= 0.0 && min_fitness <= 1.0))
@@ -673,7 +678,18 @@ class PoseMatcher {
       }
       if (k >= 0) {
         auto cs = run(tpls, k, &pred, nullptr);
-        const std::size_t best = best_of(cs);
+        std::size_t best = best_of(cs);
+        // A fit that slides (along a forearm, say) gains speed, and a constant-velocity start
+        // carries it further each frame: when the prediction moves the track fast, the last
+        // pose is a second start, and the better fit wins.
+        if ((pred.translation() - m.T.translation()).norm() > p_.second_start_step) {
+          auto still = run(tpls, k, &m.T, nullptr);
+          const std::size_t sb = best_of(still);
+          if (still[sb].score < cs[best].score) {
+            cs = std::move(still);
+            best = sb;
+          }
+        }
         if (plausible(cs[best], &m, &pred)) {
           // The pose is the best fit's (all templates share the model frame); the label is
           // smoothed over frames.
