@@ -7,7 +7,7 @@
 // time, as a table and (with --json FILE) as JSON.
 //
 //   evaluate [--sequences static,rotate,ball,bottle,gestures] [--seed N] [--hand-distance M]
-//            [--noise-scale S] [--frames N] [--threads N] [--json FILE]
+//            [--noise-scale S] [--frames N] [--threads N] [--json FILE] [--log]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
