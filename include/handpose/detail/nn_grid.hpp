@@ -612,26 +612,42 @@ class NnGrid {
   [[gnu::always_inline]] static inline void lanes_min(V& v) {
     constexpr std::size_t lanes = sizeof(V) / 4;
     static_assert(lanes == 4 || lanes == 8);
-    const auto take_min = [&v](const V& b) {
+    V b;
+    const auto take_min = [&v, &b] {
       const auto lt = b < v;
       using M = decltype(lt);
       v = reinterpret_cast<V>((reinterpret_cast<const M&>(b) & lt) |
                               (reinterpret_cast<const M&>(v) & ~lt));
     };
     if constexpr (lanes == 8) {
-      take_min(__builtin_shufflevector(v, v, 4, 5, 6, 7, 0, 1, 2, 3));
-      take_min(__builtin_shufflevector(v, v, 2, 3, 0, 1, 6, 7, 4, 5));
-      take_min(__builtin_shufflevector(v, v, 1, 0, 3, 2, 5, 4, 7, 6));
+      shuffled<4, 5, 6, 7, 0, 1, 2, 3>(v, b);
+      take_min();
+      shuffled<2, 3, 0, 1, 6, 7, 4, 5>(v, b);
+      take_min();
+      shuffled<1, 0, 3, 2, 5, 4, 7, 6>(v, b);
+      take_min();
     } else {
-      take_min(__builtin_shufflevector(v, v, 2, 3, 0, 1));
-      take_min(__builtin_shufflevector(v, v, 1, 0, 3, 2));
+      shuffled<2, 3, 0, 1>(v, b);
+      take_min();
+      shuffled<1, 0, 3, 2>(v, b);
+      take_min();
     }
+  }
+  // out = v with its lanes in the order I... (GCC before 12 lacks __builtin_shufflevector).
+  template <int... I, class V>
+  [[gnu::always_inline]] static inline void shuffled(const V& v, V& out) {
+#if defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 12)
+    out = __builtin_shufflevector(v, v, I...);
+#else
+    using Mask = typename NnGridLanes<static_cast<int>(sizeof(V) / 4)>::i;
+    out = __builtin_shuffle(v, Mask{I...});
+#endif
   }
 
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   float cell_ = 1.0f;
   float inv_cell_ = 1.0f;
-  bool wide_ = false;  // scan with AVX2
+  [[maybe_unused]] bool wide_ = false;  // scan with AVX2 (read only where dispatching)
   std::array<int, 3> cells_{0, 0, 0};
   std::array<float, 3> extent_{0.0f, 0.0f, 0.0f};  // bounding box of the points, grid-local
   std::array<int, 3> corners_{0, 0, 0};
