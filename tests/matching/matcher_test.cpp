@@ -354,3 +354,46 @@ TEST_CASE("a track that slides fast is checked from its last pose (doubled noise
   p.matcher.second_start_step = 0.0;
   CHECK_THROWS_WITH(HandPoseEstimator(set, p), Contains("second_start_step"));
 }
+
+TEST_CASE("in a grasp the hidden parts of hand and object are left out of the tracking ICP",
+          "[matching]") {
+  // The bottle sequence: while the hand closes on the bottle it hides half of it, and the
+  // table cuts both; with every correspondence kept (contact_track = track) the bottle's track
+  // is dragged by its hidden half and the interaction template does not fit.
+  const auto seq = hs::make_sequence("bottle", {.seed = 2, .speed = 3.0});
+  struct Outcome {
+    int touching = 0, interaction = 0;
+    std::vector<double> object_error;
+  };
+  const auto run = [&](const EstimatorParams& p) {
+    HandPoseEstimator est(all_templates(), p);
+    Outcome o;
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      const auto& r = est.process(seq.render(i).points);
+      const auto& truth = seq.frames[i].truth;
+      if (!truth.touching)
+        continue;
+      ++o.touching;
+      const Track* h = r.track("hand");
+      const Track* obj = r.track("object");
+      if (r.state == TrackState::interaction && h != nullptr && h->template_name == "hand_bottle")
+        ++o.interaction;
+      o.object_error.push_back(obj != nullptr ? translation_error(*obj, truth.T_camera_object)
+                                              : std::numeric_limits<double>::infinity());
+    }
+    std::sort(o.object_error.begin(), o.object_error.end());
+    return o;
+  };
+  EstimatorParams p;
+  p.matcher.mode = MatchMode::grasping;
+  p.matcher.seed = 2;
+  const Outcome robust = run(p);
+  REQUIRE(robust.touching > 10);
+  CHECK(robust.interaction >= robust.touching * 9 / 10);
+  CHECK(robust.object_error[robust.object_error.size() / 2] < 0.01);
+  p.matcher.contact_track = p.matcher.track;
+  const Outcome plain = run(p);
+  CHECK(plain.interaction < plain.touching * 9 / 10);
+  p.matcher.contact_track.trim_fraction = 1.0;
+  CHECK_THROWS_WITH(HandPoseEstimator(all_templates(), p), Contains("trim_fraction"));
+}

@@ -81,6 +81,13 @@ struct MatcherParams {
   std::size_t model_points = 400;
   StochasticIcpParams search{};  ///< the initialising search (paper: 50 x 10 + 30)
   IcpParams track{.max_iterations = 30, .tolerance = 1e-4, .max_correspondence_distance = 0.05};
+  /// The tracking ICP in a grasping scene (Algorithm 3), where the hand and the object hide
+  /// parts of each other (and the table cuts both): pairs farther than 2 cm, and the farthest
+  /// fifth of the rest, are left out, so the hidden part of a template does not drag it.
+  IcpParams contact_track{.max_iterations = 30,
+                          .tolerance = 1e-4,
+                          .max_correspondence_distance = 0.02,
+                          .trim_fraction = 0.2};
   std::uint64_t seed = 0;
   int num_threads = 1;  ///< stochastic restarts in parallel; 0 = all cores
 
@@ -119,6 +126,7 @@ struct MatcherParams {
   void validate() const {
     search.validate();
     track.validate();
+    contact_track.validate();
     if (num_threads < 0)
       throw std::invalid_argument("MatcherParams: num_threads must be >= 0");
     if (!(second_start_step > 0.0))
@@ -517,13 +525,23 @@ class PoseMatcher {
     if (prior != nullptr) {
       sp.max_rotation = p_.reinit_rotation;
       sp.translation_sigma = std::min(sp.translation_sigma, 0.03);
-      return judge(tpl, k, stochastic_icp(pt.cloud, tree, sp, *prior));
     }
-    return judge(tpl, k, stochastic_icp(pt.cloud, tree, sp));
+    Candidate c = judge(tpl, k, prior != nullptr ? stochastic_icp(pt.cloud, tree, sp, *prior)
+                                                 : stochastic_icp(pt.cloud, tree, sp));
+    // In a grasping scene the search's fit is polished by the tracking ICP that leaves the
+    // hidden parts out (contact_track); the better of the two is kept.
+    if (grasping_ && std::isfinite(c.score))
+      keep_better(c, refine(tpl, k, c.T_camera_model));
+    return c;
+  }
+
+  static void keep_better(Candidate& c, Candidate other) {
+    if (other.score < c.score)
+      c = std::move(other);
   }
 
   [[nodiscard]] Candidate refine(std::size_t tpl, int k, const Eigen::Isometry3d& from) const {
-    IcpParams ip = p_.track;
+    IcpParams ip = grasping_ ? p_.contact_track : p_.track;
     ip.num_threads = 1;
     const auto& engine = clusters_[static_cast<std::size_t>(k)].icp_engine();
     return judge(tpl, k, engine.run(prepared_[tpl].model, from, ip, detail::icp_scratch().ws));
@@ -878,6 +896,20 @@ class PoseMatcher {
     auto cs = run(tpls, k, nullptr, hand_prior);
     if (cs.empty())
       return false;
+    if (hand_prior != nullptr) {
+      // Two more starts: the hand where it is, and the hand where the template would have it
+      // around the object's track (the object's own fit is the better one while the hand
+      // hides it, or the hand's while it still reaches); the best of all wins.
+      for (std::size_t i = 0; i < tpls.size(); ++i) {
+        keep_better(cs[i], refine(tpls[i], k, *hand_prior));
+        if (object_.active) {
+          const Eigen::Isometry3d around =
+              predicted(object_) * set_.templates[tpls[i]].T_model_object.inverse();
+          keep_better(cs[i], refine(tpls[i], k, around));
+        }
+      }
+      set_probabilities(cs);
+    }
     held_ = tpls;
     const std::size_t best = best_of(cs);
     if (!plausible(cs[best], nullptr, nullptr))
