@@ -282,6 +282,28 @@ TEST_CASE("thresholds grow with depth as the Kinect's noise does (a hand at 2.5 
   CHECK_THROWS_AS(HandPoseEstimator(only({"palm"}), p), std::invalid_argument);
 }
 
+TEST_CASE("a table 2.5 m away, a smaller share of the frame, is still background", "[matching]") {
+  // The grasping scene at 2.5 m: the table holds 1.6% of the pixels, under the 2% a plane
+  // needs at 2 m; the share scales down with the depth as the table's pixels do.
+  const auto seq = hs::make_sequence("ball", {.seed = 1, .hand_distance = 2.5, .frames = 1});
+  const auto frame = seq.render(0);
+  const auto table_left = [&](const EstimatorParams& p) {
+    HandPoseEstimator est(all_templates(), p);
+    (void)est.process(frame.points);
+    std::size_t left = 0, table = 0;
+    for (std::size_t i = 0; i < frame.points.size(); ++i)
+      table += frame.labels[i] == hs::Label::table && frame.points[i].allFinite() ? 1 : 0;
+    for (const auto i : est.background().remaining)
+      left += frame.labels[i] == hs::Label::table ? 1 : 0;
+    return static_cast<double>(left) / static_cast<double>(table);
+  };
+  EstimatorParams p;
+  p.matcher.mode = MatchMode::grasping;
+  CHECK(table_left(p) < 0.05);
+  p.noise_reference_depth = 0.0;  // fixed thresholds and share
+  CHECK(table_left(p) > 0.5);
+}
+
 TEST_CASE("a gesture track's loss bound follows the depth noise down too (a hand at 1.2 m)",
           "[matching]") {
   // The gestures sequence at 1.2 m, from gun (frame 50) into approach_1 (frame 60 on). The

@@ -22,9 +22,9 @@ namespace handpose {
 /// Parameters of HandPoseEstimator: the three stages of a frame.
 struct EstimatorParams {
   /// Background subtraction: the wall and the table. 15 mm holds the wall's Kinect noise and
-  /// depth steps at 2 m; a share of 2% keeps a table seen at a grazing angle; planes narrower
-  /// than 40 cm are not background (an open hand close to the camera is a plane of thousands
-  /// of points too).
+  /// depth steps at 2 m; a share of 2% keeps a table seen at a grazing angle at 2 m (farther
+  /// away it shrinks, see noise_reference_depth); planes narrower than 40 cm are not
+  /// background (an open hand close to the camera is a plane of thousands of points too).
   RemovePlanesParams planes{.ransac = {.distance_threshold = 0.015},
                             .max_planes = 2,
                             .min_inliers = 2000,
@@ -36,7 +36,8 @@ struct EstimatorParams {
   /// [m] A structured-light camera's depth noise and depth steps grow with the square of the
   /// depth: frame by frame, the plane threshold and eps above are scaled by (z / this)^2 when
   /// the frame's median depth z is beyond it (a wall at 2.7 m has steps of 2 cm, which a 15 mm
-  /// eps would cut a hand along). 0 = fixed thresholds.
+  /// eps would cut a hand along), and the planes' min_share divided by it (a table's share of
+  /// the pixels shrinks as its distance grows: 1.6% at 2.5 m). 0 = fixed thresholds.
   double noise_reference_depth = 2.0;
 
   void validate() const {
@@ -87,6 +88,7 @@ class HandPoseEstimator {
     const double s = noise_scale(cloud);
     RemovePlanesParams planes = p_.planes;
     planes.ransac.distance_threshold *= s;
+    planes.min_share /= s;
     DbscanParams clusters = p_.clusters;
     clusters.eps *= s;
     const PlaneRemoval& background = remove_planes(cloud, planes, planes_);
