@@ -247,7 +247,8 @@ TEST_CASE("a new search starts on the nearest large cluster, or on the largest w
 
 TEST_CASE("thresholds grow with depth as the Kinect's noise does (a hand at 2.5 m)", "[matching]") {
   // At 2.7 m the wall's depth steps are about 2 cm: with fixed 15 mm thresholds the wall
-  // leaves speckle behind and the hand falls apart along its own depth steps.
+  // comes off only in slabs (its margins, see remove_planes) and the hand falls apart along
+  // its own depth steps.
   hs::SceneSpec spec;
   spec.wall_distance = 2.7;
   spec.T_camera_hand = hs::canonical_view(2.5);
@@ -276,7 +277,8 @@ TEST_CASE("thresholds grow with depth as the Kinect's noise does (a hand at 2.5 
   HandPoseEstimator fixed(only({"palm", "fist"}), p);
   (void)fixed.process(frame.points);
   CHECK(hand_share(fixed) < 0.75);  // the hand in pieces
-  CHECK(fixed.background().remaining.size() > 5 * scaled.background().remaining.size());
+  CHECK(scaled.background().planes.size() == 1);
+  CHECK(fixed.background().planes.size() == 3);  // the wall and its margins, 2 cm each side
 
   p.noise_reference_depth = -1.0;
   CHECK_THROWS_AS(HandPoseEstimator(only({"palm"}), p), std::invalid_argument);

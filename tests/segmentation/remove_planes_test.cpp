@@ -255,3 +255,39 @@ TEST_CASE("a PlaneWorkspace reused frame after frame gives fresh results", "[seg
     CHECK(ws.result.remaining == kept);
   }
 }
+
+TEST_CASE("remove_planes: a wall's noisy margin is removed too and is not one of max_planes",
+          "[segmentation]") {
+  // Depth noise twice the usual (12 mm at 2 m) against a 15 mm threshold: a fifth of the wall
+  // lies beyond the threshold, and with a smaller table (30 cm wide) RANSAC's second and
+  // third planes are the wall again, 2 cm before and behind the first. They are removed as
+  // its margins, and the table still counts as the second plane.
+  auto parts = ht::vga_scene_parts();
+  parts[1] = ht::plane_part(ht::Part::table, {0.0, 0.45, 1.4}, {0.0, -1.0, 0.0},
+                            Eigen::Vector3d::UnitX(), 0.3, 0.6);
+  const ht::Scene s =
+      ht::render(parts, 21, {.depth_sigma_at_1m = 3e-3},
+                 {.width = 320, .height = 240, .fx = 287.9, .fy = 287.9, .cx = 159.5, .cy = 119.5});
+  const auto r = remove_planes(s.points, {.ransac = {.distance_threshold = 0.015}});
+  REQUIRE(r.ok());
+  REQUIRE(r.planes.size() == 4);
+  for (int i = 1; i < 3; ++i) {  // the wall's margins
+    CHECK(r.planes[i].plane.head<3>().dot(r.planes[0].plane.head<3>()) > 0.99);
+    CHECK(std::abs(r.planes[i].plane[3] - r.planes[0].plane[3]) < 0.03);
+  }
+  CHECK(std::abs(r.planes[3].plane[1]) > 0.99);  // the table
+  const auto left = [&](ht::Part part) {
+    std::size_t total = 0, kept = 0;
+    std::vector<std::uint8_t> in(s.points.size(), 0);
+    for (const auto i : r.remaining)
+      in[i] = 1;
+    for (std::size_t i = 0; i < s.points.size(); ++i) {
+      total += s.parts[i] == part ? 1 : 0;
+      kept += s.parts[i] == part ? in[i] : 0;
+    }
+    return static_cast<double>(kept) / static_cast<double>(total);
+  };
+  CHECK(left(ht::Part::wall) < 0.02);
+  CHECK(left(ht::Part::table) < 0.05);
+  CHECK(left(ht::Part::hand) > 0.9);
+}

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <span>
 #include <stdexcept>
 #include <vector>
@@ -178,11 +179,28 @@ void remove_planes_into(const Cloud& cloud, FiniteInput& in, bool from_cloud,
     remaining.swap(in.ids);
     set_finite(remaining.size(), in.skipped_nonfinite);
   }
-  for (; k < p.max_planes && remaining.size() >= needed; ++k) {
+  // A plane parallel to one removed before and within two thresholds of it is that surface's
+  // noisy margin (depth noise beyond the threshold: a wall seen by a noisier sensor): it is
+  // removed too, but is not one of max_planes (else the wall twice would keep the table).
+  const auto margin = [&](const PlaneFit& f) {
+    for (std::size_t i = 0; i + 1 < out.planes.size(); ++i) {
+      const Eigen::Vector4d& q = out.planes[i].plane;
+      if (f.plane.head<3>().dot(q.head<3>()) > std::cos(5.0 * std::numbers::pi / 180.0) &&
+          std::abs(f.plane.w() - q.w()) < 2.0 * p.ransac.distance_threshold)
+        return true;
+    }
+    return false;
+  };
+  int margins = 0;
+  for (int distinct = k; distinct < p.max_planes && remaining.size() >= needed; ++k) {
     const PlaneInput<Cloud> input{cloud, std::span<const std::uint32_t>(remaining),
                                   remaining.size()};
     if (peel(k, input, false) != Peel::removed)
       break;
+    if (margin(out.planes.back()) && margins < p.max_planes)
+      ++margins;
+    else
+      ++distinct;
   }
 }
 
