@@ -176,6 +176,25 @@ TEST_CASE("Algorithm 3: the object named on the first frame, then the interactio
   CHECK(interaction >= touching * 9 / 10);
 }
 
+TEST_CASE("the object is named by a fit of its whole cluster (a forearm's end is no ball)",
+          "[matching]") {
+  // At 2.5 m the end of the forearm is a cluster of its own, and the ball fits it better than
+  // the bottle fits the bottle, and the bottle it better than the ball fits the ball, as long
+  // as only the points inside the template's box and the template's matched points count.
+  for (const char* object : {"ball", "bottle"}) {
+    CAPTURE(object);
+    const auto seq = hs::make_sequence(object, {.seed = 1, .hand_distance = 2.5, .frames = 1});
+    EstimatorParams p;
+    p.matcher.mode = MatchMode::grasping;
+    p.matcher.seed = 1;
+    HandPoseEstimator est(all_templates(), p);
+    const auto& r = est.process(seq.render(0).points);
+    REQUIRE(r.track("object") != nullptr);
+    CHECK(r.track("object")->template_name == object);
+    CHECK(translation_error(*r.track("object"), seq.frames[0].truth.T_camera_object) < 0.015);
+  }
+}
+
 TEST_CASE("bad input: empty, all-NaN and cluster-free frames; odd template sets", "[matching]") {
   HandPoseEstimator est(only({"palm", "fist"}), gesture_params());
   const std::vector<Eigen::Vector3f> empty;

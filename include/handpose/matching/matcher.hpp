@@ -492,10 +492,19 @@ class PoseMatcher {
       c.score = r.rmse;
       return c;
     }
-    // Data -> template over the cluster points inside the template's model-frame box (1 cm
-    // wider): a forearm beyond the wrist, or a neighbour, is not the template's to cover.
+    c.score = std::sqrt((r.rmse * r.rmse + uncovered_ms(tpl, k, r.T_target_source, true)) / 2.0);
+    return c;
+  }
+
+  // The score's data -> template part: the mean square distance of the cluster's points (at
+  // most 800 of them) to template tpl placed at T. `boxed`: only the points inside the
+  // template's model-frame box (1 cm wider) count: a forearm beyond the wrist, or a
+  // neighbour, is not the template's to cover.
+  [[nodiscard]] double uncovered_ms(std::size_t tpl, int k, const Eigen::Isometry3d& T,
+                                    bool boxed) const {
+    const auto& pt = prepared_[tpl];
     const auto& cc = clusters_[static_cast<std::size_t>(k)];
-    const Eigen::Isometry3d to_model = r.T_target_source.inverse();
+    const Eigen::Isometry3d to_model = T.inverse();
     const Eigen::Vector3d lo = pt.lo.array() - 0.01, hi = pt.hi.array() + 0.01;
     const std::size_t stride = std::max<std::size_t>(1, cc.points.size() / 800);
     double sum = 0.0;
@@ -503,7 +512,7 @@ class PoseMatcher {
     for (std::size_t i = 0; i < cc.points.size(); i += stride) {
       const Eigen::Vector3d q = cc.points[i].cast<double>();
       const Eigen::Vector3d m = to_model * q;
-      if ((m.array() < lo.array()).any() || (m.array() > hi.array()).any())
+      if (boxed && ((m.array() < lo.array()).any() || (m.array() > hi.array()).any()))
         continue;
       const auto nb = pt.tree->nearest(m);
       if (nb) {
@@ -511,9 +520,21 @@ class PoseMatcher {
         ++n;
       }
     }
-    const double rev2 = n > 0 ? sum / static_cast<double>(n) : 0.0;
-    c.score = std::sqrt((r.rmse * r.rmse + rev2) / 2.0);
-    return c;
+    return n > 0 ? sum / static_cast<double>(n) : 0.0;
+  }
+
+  // An object apart from the hand is seen whole and is the whole of its cluster: which
+  // cluster holds it is decided by a score over all of both (a ball, or a bottle, fits the
+  // end of a forearm too, where part of the template finds no data or the data runs on):
+  // every cluster point counts, and a template point without a correspondence counts at the
+  // correspondence bound of the ICP that placed it.
+  [[nodiscard]] double whole_score(std::size_t tpl, int k, const Candidate& c) const {
+    if (!std::isfinite(c.rmse))
+      return std::numeric_limits<double>::infinity();
+    const double cap = p_.contact_track.max_correspondence_distance;
+    const double missing = c.fitness < 1.0 ? (1.0 - c.fitness) * cap * cap : 0.0;
+    const double model_ms = c.fitness * c.rmse * c.rmse + missing;
+    return std::sqrt((model_ms + uncovered_ms(tpl, k, c.T_camera_model, false)) / 2.0);
   }
 
   [[nodiscard]] Candidate search(std::size_t tpl, int k, const Eigen::Isometry3d* prior) const {
@@ -856,9 +877,9 @@ class PoseMatcher {
   }
 
   void identify_object(FrameResult& out) {
-    // The object templates against the clusters; the best fit names the object.
-    // Every candidate cluster (a frame holds few): the hand, the forearm and the object may
-    // each be one.
+    // The object templates against the clusters; the best fit by whole_score names the
+    // object. Every candidate cluster (a frame holds few): the hand, the forearm and the
+    // object may each be one.
     std::vector<int> ks;
     for (std::size_t k = 0; k < clusters_.size() && k < 4; ++k)
       ks.push_back(static_cast<int>(k));
@@ -868,12 +889,14 @@ class PoseMatcher {
     std::size_t best_i = 0;
     for (const int k : ks) {
       auto cs = run(objects_, k, nullptr, nullptr);
-      const std::size_t i = best_of(cs);
-      if (cs[i].score < best_score) {
-        best_score = cs[i].score;
-        best_cs = cs;
-        best_k = k;
-        best_i = i;
+      for (std::size_t i = 0; i < cs.size(); ++i) {
+        const double whole = whole_score(objects_[i], k, cs[i]);
+        if (whole < best_score) {
+          best_score = whole;
+          best_cs = cs;
+          best_k = k;
+          best_i = i;
+        }
       }
     }
     if (best_k < 0)
