@@ -440,3 +440,44 @@ TEST_CASE("in a grasp the hidden parts of hand and object are left out of the tr
   p.matcher.contact_track.trim_fraction = 1.0;
   CHECK_THROWS_WITH(HandPoseEstimator(all_templates(), p), Contains("trim_fraction"));
 }
+
+TEST_CASE("LabelHysteresis: a clear change switches in switch_frames, a small steady lead later",
+          "[matching]") {
+  constexpr double margin = 0.08;
+  constexpr int frames = 2;
+  const auto run = [&](const std::vector<std::vector<double>>& seq) {
+    LabelHysteresis h;
+    std::size_t label = 0;
+    std::vector<std::size_t> out;
+    for (const auto& scores : seq) {
+      label = h.update(label, scores, margin, frames);
+      out.push_back(label);
+    }
+    return out;
+  };
+  // A clear change: label 1 leads by 30% from frame 1 on; it takes over on frame 2.
+  CHECK(run({{1.0, 1.2}, {1.0, 0.7}, {1.0, 0.7}, {1.0, 0.7}}) ==
+        std::vector<std::size_t>{0, 0, 1, 1});
+  // A lead of 3% each frame: no single frame passes the margin, the sum does on the 6th frame
+  // (0.03 x 6 >= 0.16).
+  std::vector<std::vector<double>> steady(8, {1.0, 0.97});
+  const auto s = run(steady);
+  CHECK(std::find(s.begin(), s.end(), 1u) - s.begin() == 5);
+  CHECK(s.back() == 1);
+  // A lead that comes and goes (3% ahead, 3% behind) never builds up.
+  std::vector<std::vector<double>> flicker;
+  for (int i = 0; i < 40; ++i)
+    flicker.push_back(i % 2 == 0 ? std::vector<double>{1.0, 0.97} : std::vector<double>{1.0, 1.03});
+  const auto f = run(flicker);
+  CHECK(std::count(f.begin(), f.end(), 1u) == 0);
+  // A third label taking the lead starts its evidence afresh.
+  CHECK(run({{1.0, 0.9, 1.5}, {1.0, 1.5, 0.9}, {1.0, 0.9, 1.5}, {1.0, 1.5, 0.9}}) ==
+        std::vector<std::size_t>{0, 0, 0, 0});
+  // The current label failing, or none yet: the best at once.
+  LabelHysteresis h;
+  const double inf = std::numeric_limits<double>::infinity();
+  CHECK(h.update(0, std::vector<double>{inf, 2.0, 1.0}, margin, frames) == 2);
+  CHECK(h.update(LabelHysteresis::none, std::vector<double>{3.0, 2.0}, margin, frames) == 1);
+  CHECK_THROWS_WITH(h.update(0, std::vector<double>{1.0}, -1.0, frames), Contains("margin"));
+  CHECK_THROWS_WITH(h.update(0, std::vector<double>{1.0}, margin, 0), Contains("frames"));
+}

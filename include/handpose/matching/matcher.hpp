@@ -190,6 +190,66 @@ struct FrameResult {
   }
 };
 
+/// Hysteresis on a label chosen frame by frame by the lowest score (PoseMatcher's gesture
+/// label). The best other label gathers evidence against the current one: each frame its
+/// relative lead, 1 - its score / the current's (negative while it is behind; the sum is kept
+/// at 0 or above). It takes over once the sum reaches margin x frames in at least `frames`
+/// frames where it was the best. A clear change (a lead past the margin) switches in `frames`
+/// frames; a small lead held over many frames (a fist and a thumbs-up at 2.5 m, where the
+/// thumb is within the depth noise) switches too, later, where a per-frame bound would keep
+/// whichever label came first for good; a lead that comes and goes does not.
+class LabelHysteresis {
+ public:
+  static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+
+  /// Forgets the challenger (a new track, or a new current label from elsewhere).
+  void reset() noexcept {
+    challenger_ = none;
+    frames_ = 0;
+    evidence_ = 0.0;
+  }
+
+  /// The label to report this frame, given the current one and each label's score (a
+  /// non-finite score: that label failed). `current` out of range: the best is returned.
+  /// @throws std::invalid_argument for a margin < 0 or frames < 1
+  [[nodiscard]] std::size_t update(std::size_t current, std::span<const double> scores,
+                                   double margin, int frames) {
+    if (!(margin >= 0.0) || frames < 1)
+      throw std::invalid_argument("LabelHysteresis: margin must be >= 0, frames >= 1");
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < scores.size(); ++i) {
+      if (scores[i] < scores[best])
+        best = i;
+    }
+    if (current >= scores.size() || !std::isfinite(scores[current])) {
+      reset();
+      return best;  // no current label, or it failed outright
+    }
+    if (best != current && best != challenger_) {
+      reset();  // a new challenger starts afresh
+      challenger_ = best;
+    }
+    if (challenger_ >= scores.size() || challenger_ == current)
+      return current;
+    const double lead =
+        std::isfinite(scores[challenger_]) ? 1.0 - scores[challenger_] / scores[current] : -1.0;
+    evidence_ = std::max(0.0, evidence_ + lead);
+    if (challenger_ == best)
+      ++frames_;
+    if (frames_ >= frames && evidence_ >= margin * frames) {
+      const std::size_t next = challenger_;
+      reset();
+      return next;
+    }
+    return current;
+  }
+
+ private:
+  std::size_t challenger_ = none;
+  int frames_ = 0;
+  double evidence_ = 0.0;
+};
+
 namespace detail {
 
 /// A cluster's points, copied out of the frame, with its tree.
@@ -339,8 +399,7 @@ class PoseMatcher {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     Eigen::Isometry3d velocity = Eigen::Isometry3d::Identity();  // per frame, camera frame
     bool has_velocity = false;
-    std::size_t challenger = 0;  // hysteresis: who is beating the current template, how long
-    int challenger_frames = 0;
+    LabelHysteresis label;  // over the positions in the template list the track is run with
     int missing = 0;  // frames without a cluster
   };
 
@@ -651,6 +710,7 @@ class PoseMatcher {
     } else {
       m.velocity = Eigen::Isometry3d::Identity();
       m.has_velocity = false;
+      m.label.reset();
     }
     m.active = true;
     m.tpl = tpl;
@@ -658,34 +718,17 @@ class PoseMatcher {
     m.missing = 0;
   }
 
-  // Hysteresis on the label: returns the template to report.
+  // Hysteresis on the label (LabelHysteresis): returns the position in `tpls` to report.
   [[nodiscard]] std::size_t smoothed(TrackMemory& m, const std::vector<Candidate>& cs,
-                                     const std::vector<std::size_t>& tpls, std::size_t best) const {
+                                     const std::vector<std::size_t>& tpls) {
     if (!p_.smooth || !m.active)
-      return best;
+      return best_of(cs);
     const auto cur = std::find(tpls.begin(), tpls.end(), m.tpl);
-    if (cur == tpls.end())
-      return best;
-    const auto ci = static_cast<std::size_t>(cur - tpls.begin());
-    if (ci == best || !std::isfinite(cs[ci].score)) {
-      m.challenger_frames = 0;
-      return best;  // the current one is best, or failed outright
-    }
-    if (cs[best].score < cs[ci].score * (1.0 - p_.switch_margin)) {
-      if (m.challenger == best) {
-        ++m.challenger_frames;
-      } else {
-        m.challenger = best;
-        m.challenger_frames = 1;
-      }
-      if (m.challenger_frames >= p_.switch_frames) {
-        m.challenger_frames = 0;
-        return best;
-      }
-    } else {
-      m.challenger_frames = 0;
-    }
-    return ci;
+    scores_.clear();
+    for (const auto& c : cs)
+      scores_.push_back(c.score);
+    return m.label.update(static_cast<std::size_t>(cur - tpls.begin()), scores_,
+                          p_.switch_margin, p_.switch_frames);
   }
 
   static Track make_track(const char* role, const std::vector<Candidate>& cs, std::size_t pick,
@@ -732,7 +775,7 @@ class PoseMatcher {
         if (plausible(cs[best], &m, &pred)) {
           // The pose is the best fit's (all templates share the model frame); the label is
           // smoothed over frames.
-          const std::size_t pick = smoothed(m, cs, tpls, best);
+          const std::size_t pick = smoothed(m, cs, tpls);
           remember(m, tpls[pick], cs[best].T_camera_model, true);
           Track t = make_track(role, cs, pick, clusters_[static_cast<std::size_t>(k)].id);
           t.T_camera_model = cs[best].T_camera_model;
@@ -1009,6 +1052,7 @@ class PoseMatcher {
   int object_cluster_ = -1;
   bool interacting_ = false;
   int retry_in_ = 0;  // frames before a failed interaction search is tried again
+  std::vector<double> scores_;  // smoothed()'s buffer
   int frame_ = 0;
 };
 
