@@ -51,3 +51,37 @@ TEST_CASE("the NYU Kinect frame of an open hand held before the body is a palm",
   CHECK(c.z() < 0.85);
   CHECK(hand->rmse < 0.008);
 }
+
+TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is found in front",
+          "[matching][real]") {
+  // A coded-light sensor 0.5-0.6 m from the person: in most frames the hand and the body
+  // behind it form one cluster 0.5-0.66 m wide. A cluster wider than a hand is searched on its
+  // front (MatcherParams::crop_extent, crop_radius); as one cluster, 3 of the 8 were a palm.
+  const auto count_palms = [](double crop_extent) {
+    io::DepthParams dp;
+    dp.scale = 0.000125;  // SOURCES.md: depth_mm = value x 0.125
+    dp.intrinsics = {476.007, 476.007, 313.683, 242.755};
+    int palms = 0;
+    for (const int f : {30, 50, 70, 90, 110, 130, 150, 170}) {
+      const auto cloud =
+          io::depth_to_cloud(io::read_png(ht::real_data("sr305_gestures/20210326-230536/" +
+                                                        std::to_string(f) + ".png")),
+                             dp);
+      handpose::EstimatorParams ep;
+      ep.planes.max_planes = 0;  // no wall or table in view
+      ep.matcher.seed = 1;
+      ep.matcher.num_threads = 2;
+      ep.matcher.crop_extent = crop_extent;
+      handpose::HandPoseEstimator est(paper_gestures(), ep);
+      const handpose::Track* hand = est.process(cloud.points).track("hand");
+      REQUIRE(hand != nullptr);
+      palms += hand->template_name == "palm" ? 1 : 0;
+    }
+    return palms;
+  };
+  CHECK(count_palms(0.45) >= 6);
+  CHECK(count_palms(0.0) <= 3);
+  handpose::EstimatorParams bad;
+  bad.matcher.crop_radius = 0.0;
+  CHECK_THROWS_WITH(handpose::HandPoseEstimator(paper_gestures(), bad), Contains("crop_radius"));
+}

@@ -97,7 +97,7 @@ class HandPoseEstimator {
                     ? Clustering{}
                     : cluster_dbscan(cloud, background.remaining, clusters, workspace_);
     const auto t2 = clock::now();
-    matcher_.update(cloud, background.remaining, clusters_, result_);
+    matcher_.update(cloud, background.remaining, clusters_, result_, !background.planes.empty());
     const auto t3 = clock::now();
     result_.timings_ms = {ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t0, t3)};
     return result_;

@@ -98,6 +98,13 @@ struct MatcherParams {
   /// this share of the largest one's points (a hand held out in front of a body, as in the NYU
   /// frames, where no background plane is left to remove); 1 = always the largest.
   double hand_cluster_share = 0.25;
+  /// [m] With no background removed (update()'s `background_removed`; HandPoseEstimator
+  /// when no plane came off), a cluster wider than this is no hand but may hold one before a
+  /// body at its depth (a sensor close to a person, as the SR305 frames): a new hand search
+  /// takes instead its front, the points within crop_radius of its point nearest the camera.
+  /// 0 = never. (With a wall removed, a hand's cluster with its forearm is often wider.)
+  double crop_extent = 0.45;
+  double crop_radius = 0.15;  ///< [m] a hand's reach from its fingertips
 
   // The tracking module (beyond the paper); each part switchable.
   bool predict = true;  ///< constant velocity on SE(3) before ICP
@@ -109,7 +116,7 @@ struct MatcherParams {
   /// the bound follows the Kinect's depth noise: (z / loss_depth)^2 times this at the track's
   /// depth z (down to 0.3 times); in grasping (Algorithm 3) it only grows beyond loss_depth.
   double loss_score = 0.015;
-  double loss_depth = 1.8;  ///< [m]
+  double loss_depth = 1.8;   ///< [m]
   double min_fitness = 0.5;  ///< ... or whose share of matched template points falls below
   double max_speed = 4.0;    ///< [m/s] ... or that jumps faster than a hand moves
   double frame_interval = 1.0 / 30.0;  ///< [s]
@@ -143,6 +150,8 @@ struct MatcherParams {
       throw std::invalid_argument("MatcherParams: hand_cluster_share must be in (0, 1]");
     if (!(max_cluster_extent > 0.0))
       throw std::invalid_argument("MatcherParams: max_cluster_extent must be > 0");
+    if (!(crop_extent >= 0.0) || !(crop_radius > 0.0))
+      throw std::invalid_argument("MatcherParams: crop_extent must be >= 0, crop_radius > 0");
   }
 };
 
@@ -376,14 +385,18 @@ class PoseMatcher {
 
   /// One frame: the clusters of cloud[indices] (Clustering labels, one per entry of
   /// `indices`; indices empty = the whole cloud). Fills `out` (its timings are the caller's).
+  /// `background_removed` false: nothing (no wall, no table) was taken from behind the
+  /// clusters, so a cluster wider than crop_extent may be a person with the hand held before
+  /// them, and a new hand search takes its front (see MatcherParams::crop_extent).
   template <point_cloud Cloud>
   void update(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c,
-              FrameResult& out) {
+              FrameResult& out, bool background_removed = true) {
     out.frame = frame_;
     out.tracks.clear();
     out.state = TrackState::empty;
+    crop_ = !background_removed && p_.crop_extent > 0.0;
     gather(cloud, indices, c);
-    out.cluster_count = clusters_.size();
+    out.cluster_count = cluster_count_;
     if (grasping_)
       update_grasping(out);
     else
@@ -400,7 +413,7 @@ class PoseMatcher {
     Eigen::Isometry3d velocity = Eigen::Isometry3d::Identity();  // per frame, camera frame
     bool has_velocity = false;
     LabelHysteresis label;  // over the positions in the template list the track is run with
-    int missing = 0;  // frames without a cluster
+    int missing = 0;        // frames without a cluster
   };
 
   // --- Frame data ------------------------------------------------------------------------
@@ -412,6 +425,7 @@ class PoseMatcher {
     for (auto& cc : clusters_)
       spare_points_.push_back(std::move(cc.points));
     clusters_.clear();
+    cluster_count_ = 0;
     if (c.cluster_count <= 0)
       return;
     std::vector<detail::ClusterCloud> all(static_cast<std::size_t>(c.cluster_count));
@@ -454,6 +468,41 @@ class PoseMatcher {
         continue;
       }
       clusters_.push_back(std::move(cc));
+    }
+    // A cluster wider than a hand may hold a hand before a body at its depth: its front, the
+    // points within crop_radius of its point nearest the camera, is a cluster of its own
+    // (with the same id) for a new hand search (search_cluster).
+    cluster_count_ = clusters_.size();
+    if (crop_) {
+      const std::size_t kept = clusters_.size();
+      for (std::size_t l = 0; l < kept; ++l) {
+        if (clusters_[l].extent <= p_.crop_extent)
+          continue;
+        Eigen::Vector3f front = clusters_[l].points.front();
+        for (const auto& q : clusters_[l].points) {
+          if (q.z() < front.z())
+            front = q;
+        }
+        detail::ClusterCloud crop;
+        crop.id = clusters_[l].id;
+        const float r2 = static_cast<float>(p_.crop_radius * p_.crop_radius);
+        for (const auto& q : clusters_[l].points) {
+          if ((q - front).squaredNorm() <= r2)
+            crop.points.push_back(q);
+        }
+        if (crop.points.size() < p_.min_cluster_points)
+          continue;
+        Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+        Eigen::Vector3d hi = -lo;
+        for (const auto& q : crop.points) {
+          crop.centroid += q.cast<double>();
+          lo = lo.cwiseMin(q.cast<double>());
+          hi = hi.cwiseMax(q.cast<double>());
+        }
+        crop.centroid /= static_cast<double>(crop.points.size());
+        crop.extent = (hi - lo).maxCoeff();
+        clusters_.push_back(std::move(crop));
+      }
     }
     // Trees over the kept clusters (their point vectors no longer move).
     for (auto& cc : clusters_)
@@ -506,16 +555,20 @@ class PoseMatcher {
   // among those with at least hand_cluster_share of the largest's points; ties and share 1:
   // the largest.
   [[nodiscard]] int search_cluster(int exclude = -1) const {
+    // A cluster wider than crop_extent is not a hand: its front stands in for it.
+    const auto eligible = [&](std::size_t k) {
+      return static_cast<int>(k) != exclude && !(crop_ && clusters_[k].extent > p_.crop_extent);
+    };
     std::size_t largest = 0;
     for (std::size_t k = 0; k < clusters_.size(); ++k) {
-      if (static_cast<int>(k) != exclude)
+      if (eligible(k))
         largest = std::max(largest, clusters_[k].points.size());
     }
     const double floor = p_.hand_cluster_share * static_cast<double>(largest);
     int best = -1;
     for (std::size_t k = 0; k < clusters_.size(); ++k) {
       const auto& c = clusters_[k];
-      if (static_cast<int>(k) == exclude || static_cast<double>(c.points.size()) < floor)
+      if (!eligible(k) || static_cast<double>(c.points.size()) < floor)
         continue;
       if (best < 0) {
         best = static_cast<int>(k);
@@ -606,8 +659,9 @@ class PoseMatcher {
       sp.max_rotation = p_.reinit_rotation;
       sp.translation_sigma = std::min(sp.translation_sigma, 0.03);
     }
-    Candidate c = judge(tpl, k, prior != nullptr ? stochastic_icp(pt.cloud, tree, sp, *prior)
-                                                 : stochastic_icp(pt.cloud, tree, sp));
+    Candidate c = judge(tpl, k,
+                        prior != nullptr ? stochastic_icp(pt.cloud, tree, sp, *prior)
+                                         : stochastic_icp(pt.cloud, tree, sp));
     // In a grasping scene the search's fit is polished by the tracking ICP that leaves the
     // hidden parts out (contact_track); the better of the two is kept.
     if (grasping_ && std::isfinite(c.score))
@@ -727,8 +781,8 @@ class PoseMatcher {
     scores_.clear();
     for (const auto& c : cs)
       scores_.push_back(c.score);
-    return m.label.update(static_cast<std::size_t>(cur - tpls.begin()), scores_,
-                          p_.switch_margin, p_.switch_frames);
+    return m.label.update(static_cast<std::size_t>(cur - tpls.begin()), scores_, p_.switch_margin,
+                          p_.switch_frames);
   }
 
   static Track make_track(const char* role, const std::vector<Candidate>& cs, std::size_t pick,
@@ -1051,8 +1105,10 @@ class PoseMatcher {
   TrackMemory hand_, object_;
   int object_cluster_ = -1;
   bool interacting_ = false;
-  int retry_in_ = 0;  // frames before a failed interaction search is tried again
-  std::vector<double> scores_;  // smoothed()'s buffer
+  int retry_in_ = 0;               // frames before a failed interaction search is tried again
+  std::vector<double> scores_;     // smoothed()'s buffer
+  bool crop_ = false;              // this frame's clusters may hold a hand before a body
+  std::size_t cluster_count_ = 0;  // this frame's clusters, without their fronts
   int frame_ = 0;
 };
 
