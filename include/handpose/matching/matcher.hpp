@@ -266,8 +266,21 @@ struct ClusterCloud {
   int id = -1;
   std::vector<Eigen::Vector3f> points;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  double extent = 0.0;
+  double extent = 0.0;  ///< the longest side of its axis-aligned box [m]
   std::unique_ptr<KdTree<std::vector<Eigen::Vector3f>>> tree;
+  /// Sets centroid and extent from the points (at least one).
+  void measure() {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d hi = -lo;
+    centroid.setZero();
+    for (const auto& q : points) {
+      centroid += q.cast<double>();
+      lo = lo.cwiseMin(q.cast<double>());
+      hi = hi.cwiseMax(q.cast<double>());
+    }
+    centroid /= static_cast<double>(points.size());
+    extent = (hi - lo).maxCoeff();
+  }
   /// ICP's search structure over the tree, made at the first use and shared by every ICP run
   /// and placement test on this cluster in the frame (the matcher's own thread only).
   mutable std::unique_ptr<IcpEngine<std::vector<Eigen::Vector3f>>> engine;
@@ -454,15 +467,7 @@ class PoseMatcher {
       cc.id = static_cast<int>(l);
       if (cc.points.size() < p_.min_cluster_points)
         continue;
-      Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-      Eigen::Vector3d hi = -lo;
-      for (const auto& q : cc.points) {
-        cc.centroid += q.cast<double>();
-        lo = lo.cwiseMin(q.cast<double>());
-        hi = hi.cwiseMax(q.cast<double>());
-      }
-      cc.centroid /= static_cast<double>(cc.points.size());
-      cc.extent = (hi - lo).maxCoeff();
+      cc.measure();
       if (cc.extent > p_.max_cluster_extent) {
         spare_points_.push_back(std::move(cc.points));  // too wide (a wall), its buffer kept
         continue;
@@ -492,15 +497,7 @@ class PoseMatcher {
         }
         if (crop.points.size() < p_.min_cluster_points)
           continue;
-        Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-        Eigen::Vector3d hi = -lo;
-        for (const auto& q : crop.points) {
-          crop.centroid += q.cast<double>();
-          lo = lo.cwiseMin(q.cast<double>());
-          hi = hi.cwiseMax(q.cast<double>());
-        }
-        crop.centroid /= static_cast<double>(crop.points.size());
-        crop.extent = (hi - lo).maxCoeff();
+        crop.measure();
         clusters_.push_back(std::move(crop));
       }
     }
