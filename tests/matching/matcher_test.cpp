@@ -358,6 +358,8 @@ TEST_CASE("a gesture track's loss bound follows the depth noise down too (a hand
   };
   EstimatorParams p = gesture_params();
   p.matcher.second_start_step = std::numeric_limits<double>::infinity();  // this alone
+  p.matcher.recheck = false;
+  p.matcher.confirm_searches = 0;
   CHECK(share_right(p) > 0.9);
   // The bound held at its 1.8 m value (loss_depth at the hand's depth): the wrong fit stays.
   p.matcher.loss_depth = 1.2;
@@ -391,6 +393,8 @@ TEST_CASE("a track that slides fast is checked from its last pose (doubled noise
   };
   EstimatorParams p = gesture_params();
   p.matcher.seed = 1;
+  p.matcher.recheck = false;  // this alone
+  p.matcher.confirm_searches = 0;
   CHECK(worst_error(p) < 0.03);
   p.matcher.second_start_step = std::numeric_limits<double>::infinity();
   CHECK(worst_error(p) > 0.05);
@@ -480,4 +484,60 @@ TEST_CASE("LabelHysteresis: a clear change switches in switch_frames, a small st
   CHECK(h.update(LabelHysteresis::none, std::vector<double>{3.0, 2.0}, margin, frames) == 1);
   CHECK_THROWS_WITH(h.update(0, std::vector<double>{1.0}, -1.0, frames), Contains("margin"));
   CHECK_THROWS_WITH(h.update(0, std::vector<double>{1.0}, margin, 0), Contains("frames"));
+}
+
+namespace {
+
+TemplateSet gesture_templates() {
+  TemplateSet set;
+  for (const auto& t : all_templates().templates) {
+    if (t.kind == TemplateKind::gesture)
+      set.add(t);
+  }
+  return set;
+}
+
+// Runs the gestures sequence over frames [from, to) and counts the frames whose hand is
+// within 15 mm of the truth.
+int frames_on_the_hand(const hs::Sequence& seq, std::size_t from, std::size_t to,
+                       const EstimatorParams& p) {
+  HandPoseEstimator est(gesture_templates(), p);
+  int near = 0;
+  for (std::size_t i = from; i < to; ++i) {
+    const auto& r = est.process(seq.render(i).points);
+    const Track* h = r.track("hand");
+    near += h != nullptr && translation_error(*h, seq.frames[i].truth.T_camera_hand) < 0.015;
+  }
+  return near;
+}
+
+}  // namespace
+
+TEST_CASE("a track that fits worse than it did is rechecked from its last good pose",
+          "[matching]") {
+  // The gestures sequence (seed 3) from grasp_bottle (frame 140) into pointing (160 on):
+  // halfway through the change no template fits, ICP slides 3-4 cm along the hand, and from
+  // there every template fits a little worse than at the truth but well inside the loss
+  // bound, so the track stays off. The recheck starts it from its last pose at its level.
+  const auto seq = hs::make_sequence("gestures", {.seed = 3});
+  EstimatorParams p = gesture_params();
+  p.matcher.seed = 3;
+  CHECK(frames_on_the_hand(seq, 140, 200, p) >= 50);
+  p.matcher.recheck = false;
+  CHECK(frames_on_the_hand(seq, 140, 200, p) <= 30);
+  p.matcher.recheck_ratio = 0.9;
+  CHECK_THROWS_WITH(HandPoseEstimator(gesture_templates(), p), Contains("recheck_ratio"));
+}
+
+TEST_CASE("a track a full search found is searched for again on the next frames", "[matching]") {
+  // Doubled noise (seed 0): the first frame's search picks a hand turned upside down (3.6 cm
+  // off), which then tracks at a steady score; a second search on a later frame finds it.
+  const auto seq = hs::make_sequence("gestures", {.seed = 0, .noise_scale = 2.0});
+  EstimatorParams p = gesture_params();
+  p.matcher.seed = 0;
+  CHECK(frames_on_the_hand(seq, 0, 15, p) >= 10);
+  p.matcher.confirm_searches = 0;
+  CHECK(frames_on_the_hand(seq, 0, 15, p) <= 3);
+  p.matcher.confirm_searches = -1;
+  CHECK_THROWS_WITH(HandPoseEstimator(gesture_templates(), p), Contains("confirm_searches"));
 }

@@ -124,6 +124,22 @@ struct MatcherParams {
   /// (then, if that fails too, the full search).
   bool local_reinit = true;
   double reinit_rotation = 30.0 * std::numbers::pi / 180.0;
+  /// Gesture tracks (Algorithm 2) only; in a grasping scene touch and occlusion move the
+  /// scores anyway. A track a full search found is searched for again on each of this many
+  /// frames after (each frame draws other restarts), and the better fit kept: one search's
+  /// pick, far from the camera or in heavy noise, is sometimes a hand turned upside down.
+  /// 0 = never.
+  int confirm_searches = 2;
+  /// Gesture tracks only. A track that stays believable but fits worse than it did (its
+  /// score above recheck_ratio times its running level) may have slid off the hand, as
+  /// halfway through a gesture change, where no template fits: it is also started from its
+  /// anchor (the last pose at the level) and the better fit kept; at recheck_frames such
+  /// frames in a row a search runs around the anchor (as on a loss), and at recheck_patience
+  /// the new level is taken as the track's.
+  bool recheck = true;
+  double recheck_ratio = 1.15;
+  int recheck_frames = 3;
+  int recheck_patience = 15;
   /// Hysteresis on the gesture label: another template takes over only when its score beats
   /// the current one's by switch_margin (relative) on switch_frames frames in a row.
   bool smooth = true;
@@ -144,6 +160,11 @@ struct MatcherParams {
       throw std::invalid_argument("MatcherParams: min_fitness must be in [0, 1]");
     if (!(max_speed > 0.0) || !(frame_interval > 0.0))
       throw std::invalid_argument("MatcherParams: max_speed and frame_interval must be > 0");
+    if (confirm_searches < 0)
+      throw std::invalid_argument("MatcherParams: confirm_searches must be >= 0");
+    if (!(recheck_ratio >= 1.0) || recheck_frames < 1 || recheck_patience < 1)
+      throw std::invalid_argument(
+          "MatcherParams: recheck_ratio must be >= 1, recheck_frames and recheck_patience >= 1");
     if (!(switch_margin >= 0.0) || switch_frames < 1)
       throw std::invalid_argument("MatcherParams: switch_margin must be >= 0, switch_frames >= 1");
     if (!(hand_cluster_share > 0.0 && hand_cluster_share <= 1.0))
@@ -419,6 +440,7 @@ class PoseMatcher {
 
  private:
   static constexpr double min_loss_scale = 0.3;  // the loss bound's floor, as a share
+  static constexpr double level_rate = 0.1;      // a track's score level: one frame's weight
   struct TrackMemory {
     bool active = false;
     std::size_t tpl = 0;  // the reported template
@@ -427,6 +449,10 @@ class PoseMatcher {
     bool has_velocity = false;
     LabelHysteresis label;  // over the positions in the template list the track is run with
     int missing = 0;        // frames without a cluster
+    double level = 0.0;     // running score of the track's fits (0: none yet)
+    int worse = 0;          // frames in a row above recheck_ratio x level
+    Eigen::Isometry3d anchor = Eigen::Isometry3d::Identity();  // the last pose at the level
+    int confirm = 0;  // full searches still to run on a track a full search found
   };
 
   // --- Frame data ------------------------------------------------------------------------
@@ -762,11 +788,65 @@ class PoseMatcher {
       m.velocity = Eigen::Isometry3d::Identity();
       m.has_velocity = false;
       m.label.reset();
+      m.level = 0.0;
+      m.worse = 0;
+      m.confirm = 0;
     }
     m.active = true;
     m.tpl = tpl;
     m.T = T;
     m.missing = 0;
+  }
+
+  // The recheck (MatcherParams::recheck). A track whose best fit `cs[best]` scores worse than
+  // its level is also started from its anchor, the last pose at the level, and the better
+  // fit kept; if it stays worse, a search around the anchor runs at recheck_frames frames,
+  // and at recheck_patience the new level is taken as the track's. Returns true when the
+  // search's fit replaced the track (then in `cs`, `best`, and remembered).
+  bool recheck(TrackMemory& m, const std::vector<std::size_t>& tpls, int k,
+               std::vector<Candidate>& cs, std::size_t& best) const {
+    if (!p_.recheck || grasping_)
+      return false;
+    const auto at_level = [&](double score) {
+      return m.level > 0.0 && score <= p_.recheck_ratio * m.level;
+    };
+    if (m.level > 0.0 && !at_level(cs[best].score)) {
+      auto fa = run(tpls, k, &m.anchor, nullptr);
+      const std::size_t fb = best_of(fa);
+      if (fa[fb].score < cs[best].score) {
+        cs = std::move(fa);
+        best = fb;
+      }
+    }
+    if (m.level <= 0.0 || at_level(cs[best].score)) {
+      m.level = m.level <= 0.0 ? cs[best].score : m.level + level_rate * (cs[best].score - m.level);
+      m.anchor = cs[best].T_camera_model;
+      m.worse = 0;
+      return false;
+    }
+    ++m.worse;
+    if (m.worse == p_.recheck_frames) {
+      auto ls = run(tpls, k, nullptr, &m.anchor);
+      const std::size_t lb = best_of(ls);
+      if (ls[lb].score < cs[best].score) {
+        // The search's fit is the track's now, but not its level: the doubt runs on (a fit
+        // found halfway through a gesture change is not yet the new gesture's).
+        cs = std::move(ls);
+        best = lb;
+        const TrackMemory kept = m;
+        remember(m, tpls[best], cs[best].T_camera_model, false);
+        m.level = kept.level;
+        m.worse = kept.worse;
+        m.anchor = kept.anchor;
+        return true;
+      }
+    }
+    if (m.worse >= p_.recheck_patience) {
+      m.level = cs[best].score;
+      m.anchor = cs[best].T_camera_model;
+      m.worse = 0;
+    }
+    return false;
   }
 
   // Hysteresis on the label (LabelHysteresis): returns the position in `tpls` to report.
@@ -824,6 +904,24 @@ class PoseMatcher {
           }
         }
         if (plausible(cs[best], &m, &pred)) {
+          if (m.confirm > 0 && !grasping_) {
+            // Another full search (this frame's restarts differ): the better fit is kept.
+            const int left = --m.confirm;
+            auto fs = run(tpls, k, nullptr, nullptr);
+            const std::size_t fb = best_of(fs);
+            if (fs[fb].score < cs[best].score) {
+              remember(m, tpls[fb], fs[fb].T_camera_model, false);
+              m.confirm = left;
+              out.tracks.push_back(
+                  make_track(role, fs, fb, clusters_[static_cast<std::size_t>(k)].id));
+              return TrackState::tracking;
+            }
+          }
+          if (recheck(m, tpls, k, cs, best)) {
+            out.tracks.push_back(
+                make_track(role, cs, best, clusters_[static_cast<std::size_t>(k)].id));
+            return TrackState::tracking;
+          }
           // The pose is the best fit's (all templates share the model frame); the label is
           // smoothed over frames.
           const std::size_t pick = smoothed(m, cs, tpls);
@@ -862,6 +960,7 @@ class PoseMatcher {
       return TrackState::lost;
     }
     remember(m, tpls[best], cs[best].T_camera_model, false);
+    m.confirm = p_.confirm_searches;
     out.tracks.push_back(make_track(role, cs, best, clusters_[static_cast<std::size_t>(k)].id));
     return TrackState::searching;
   }
