@@ -42,13 +42,17 @@ handpose::EstimatorParams params(int threads) {
   return p;
 }
 
-// A tracking frame: the estimator has found the hand already; each iteration processes the
-// next of 19 frames (cycling), as a live stream does.
+// A tracking frame: the estimator has found the hand already (the first frame's search and
+// the searches that confirm it on the next MatcherParams::confirm_searches frames are done);
+// each iteration processes the next frame, cycling, as a live stream does.
 void BM_ProcessTrackingFrame(benchmark::State& state) {
   const auto& d = data();
-  handpose::HandPoseEstimator est(d.templates, params(static_cast<int>(state.range(0))));
-  (void)est.process(d.frames[0]);
-  std::size_t i = 1;
+  const auto p = params(static_cast<int>(state.range(0)));
+  handpose::HandPoseEstimator est(d.templates, p);
+  const auto warm = static_cast<std::size_t>(1 + p.matcher.confirm_searches);
+  for (std::size_t k = 0; k < warm; ++k)
+    (void)est.process(d.frames[k]);
+  std::size_t i = warm;
   handpose::StageTimings sum;
   std::int64_t n = 0;
   for (auto _ : state) {
