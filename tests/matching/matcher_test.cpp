@@ -402,8 +402,10 @@ TEST_CASE("a track that slides fast is checked from its last pose (doubled noise
   CHECK_THROWS_WITH(HandPoseEstimator(set, p), Contains("second_start_step"));
 }
 
+// [slow]: whole sequences twice, 4-5 s in Release; the sanitizer runs leave [slow] out (the
+// paths run in the shorter tests too).
 TEST_CASE("in a grasp the hidden parts of hand and object are left out of the tracking ICP",
-          "[matching]") {
+          "[matching][slow]") {
   // The bottle sequence: while the hand closes on the bottle it hides half of it, and the
   // table cuts both; with every correspondence kept (contact_track = track) the bottle's track
   // is dragged by its hidden half and the interaction template does not fit.
@@ -513,8 +515,9 @@ int frames_on_the_hand(const hs::Sequence& seq, std::size_t from, std::size_t to
 
 }  // namespace
 
+// [slow] as the grasp test above.
 TEST_CASE("a track that fits worse than it did is rechecked from its last good pose",
-          "[matching]") {
+          "[matching][slow]") {
   // The gestures sequence (seed 3) from grasp_bottle (frame 140) into pointing (160 on):
   // halfway through the change no template fits, ICP slides 3-4 cm along the hand, and from
   // there every template fits a little worse than at the truth but well inside the loss
@@ -522,6 +525,7 @@ TEST_CASE("a track that fits worse than it did is rechecked from its last good p
   const auto seq = hs::make_sequence("gestures", {.seed = 3});
   EstimatorParams p = gesture_params();
   p.matcher.seed = 3;
+  p.matcher.confirm_searches = 0;  // this alone
   CHECK(frames_on_the_hand(seq, 140, 200, p) >= 50);
   p.matcher.recheck = false;
   CHECK(frames_on_the_hand(seq, 140, 200, p) <= 30);
