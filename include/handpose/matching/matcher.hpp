@@ -31,6 +31,8 @@ namespace handpose {
 enum class TrackState : std::uint8_t {
   empty,        ///< no usable cluster in the frame: nothing tracked
   searching,    ///< a full stochastic search ran this frame (first frame, or after a loss)
+                ///< and started the track (the searches that confirm or recheck a running
+                ///< track, MatcherParams::confirm_searches and recheck, report `tracking`)
   tracking,     ///< standard ICP from the previous (predicted) pose
   interaction,  ///< the hand holds the object: one interaction template tracks both
   lost,         ///< the track was lost this frame and could not be re-initialised yet
@@ -833,11 +835,13 @@ class PoseMatcher {
         // found halfway through a gesture change is not yet the new gesture's).
         cs = std::move(ls);
         best = lb;
-        const TrackMemory kept = m;
+        const double level = m.level;
+        const int worse = m.worse;
+        const Eigen::Isometry3d anchor = m.anchor;
         remember(m, tpls[best], cs[best].T_camera_model, false);
-        m.level = kept.level;
-        m.worse = kept.worse;
-        m.anchor = kept.anchor;
+        m.level = level;
+        m.worse = worse;
+        m.anchor = anchor;
         return true;
       }
     }
