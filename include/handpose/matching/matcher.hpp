@@ -459,6 +459,17 @@ class PoseMatcher {
 
   // --- Frame data ------------------------------------------------------------------------
 
+  // An empty point buffer, one of the last frame's when there is one.
+  [[nodiscard]] std::vector<Eigen::Vector3f> spare_points() {
+    std::vector<Eigen::Vector3f> v;
+    if (!spare_points_.empty()) {
+      v = std::move(spare_points_.back());
+      spare_points_.pop_back();
+      v.clear();
+    }
+    return v;
+  }
+
   template <point_cloud Cloud>
   void gather(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c) {
     // The last frame's point buffers are kept for this one's clusters (a fresh page costs
@@ -476,11 +487,7 @@ class PoseMatcher {
       if (c.sizes[l] < p_.min_cluster_points)
         continue;
       wanted[l] = 1;
-      if (!spare_points_.empty()) {
-        all[l].points = std::move(spare_points_.back());
-        spare_points_.pop_back();
-        all[l].points.clear();
-      }
+      all[l].points = spare_points();
       all[l].points.reserve(c.sizes[l]);
     }
     for (std::size_t k = 0; k < c.labels.size(); ++k) {
@@ -518,13 +525,16 @@ class PoseMatcher {
         }
         detail::ClusterCloud crop;
         crop.id = clusters_[l].id;
+        crop.points = spare_points();
         const float r2 = static_cast<float>(p_.crop_radius * p_.crop_radius);
         for (const auto& q : clusters_[l].points) {
           if ((q - front).squaredNorm() <= r2)
             crop.points.push_back(q);
         }
-        if (crop.points.size() < p_.min_cluster_points)
+        if (crop.points.size() < p_.min_cluster_points) {
+          spare_points_.push_back(std::move(crop.points));
           continue;
+        }
         crop.measure();
         clusters_.push_back(std::move(crop));
       }
@@ -886,6 +896,11 @@ class PoseMatcher {
   // appends its track. `avoid`: a cluster index not to use.
   TrackState follow(TrackMemory& m, const std::vector<std::size_t>& tpls, const char* role,
                     FrameResult& out, int avoid = -1) {
+    // Reports the candidates `fits` on cluster index `on`, template `pick` the track's.
+    const auto report = [&](const std::vector<Candidate>& fits, std::size_t pick, int on) {
+      out.tracks.push_back(
+          make_track(role, fits, pick, clusters_[static_cast<std::size_t>(on)].id));
+    };
     if (m.active) {
       const Eigen::Isometry3d pred = predicted(m);
       int k = cluster_at(m.tpl, pred, avoid);
@@ -916,14 +931,12 @@ class PoseMatcher {
             if (fs[fb].score < cs[best].score) {
               remember(m, tpls[fb], fs[fb].T_camera_model, false);
               m.confirm = left;
-              out.tracks.push_back(
-                  make_track(role, fs, fb, clusters_[static_cast<std::size_t>(k)].id));
+              report(fs, fb, k);
               return TrackState::tracking;
             }
           }
           if (recheck(m, tpls, k, cs, best)) {
-            out.tracks.push_back(
-                make_track(role, cs, best, clusters_[static_cast<std::size_t>(k)].id));
+            report(cs, best, k);
             return TrackState::tracking;
           }
           // The pose is the best fit's (all templates share the model frame); the label is
@@ -942,8 +955,7 @@ class PoseMatcher {
           const std::size_t lb = best_of(ls);
           if (plausible(ls[lb], nullptr, nullptr)) {
             remember(m, tpls[lb], ls[lb].T_camera_model, false);
-            out.tracks.push_back(
-                make_track(role, ls, lb, clusters_[static_cast<std::size_t>(k)].id));
+            report(ls, lb, k);
             return TrackState::searching;
           }
         }
@@ -960,12 +972,12 @@ class PoseMatcher {
     auto cs = run(tpls, k, nullptr, nullptr);
     const std::size_t best = best_of(cs);
     if (!plausible(cs[best], nullptr, nullptr) && p_.detect_loss) {
-      out.tracks.push_back(make_track(role, cs, best, clusters_[static_cast<std::size_t>(k)].id));
+      report(cs, best, k);
       return TrackState::lost;
     }
     remember(m, tpls[best], cs[best].T_camera_model, false);
     m.confirm = p_.confirm_searches;
-    out.tracks.push_back(make_track(role, cs, best, clusters_[static_cast<std::size_t>(k)].id));
+    report(cs, best, k);
     return TrackState::searching;
   }
 
