@@ -10,6 +10,7 @@ add_executable(handpose_tests
   cloud/concept_test.cpp
   search/kdtree_test.cpp
   search/nn_grid_test.cpp
+  search/geodesic_test.cpp
   registration/rigid_test.cpp
   registration/icp_test.cpp
   registration/stochastic_icp_test.cpp

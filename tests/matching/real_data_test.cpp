@@ -56,8 +56,12 @@ TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is fo
           "[matching][real]") {
   // A coded-light sensor 0.5-0.6 m from the person: in most frames the hand and the body
   // behind it form one cluster 0.5-0.66 m wide. A cluster wider than a hand is searched on its
-  // front (MatcherParams::crop_extent, crop_radius); as one cluster, 3 of the 8 were a palm.
-  const auto count_palms = [](double crop_extent) {
+  // fronts (MatcherParams::crop_extent, crop_radius, crop_geodesic): the points around its
+  // point nearest the camera, and around its geodesic extremity. As one cluster, 3 of the 8
+  // were a palm; with the nearest point's front alone, 6 (frame 50 holds the arm out
+  // sideways, frame 170 reaches down from above: their nearest points are on the body and
+  // the arm).
+  const auto count_palms = [](double crop_extent, bool geodesic) {
     io::DepthParams dp;
     dp.scale = 0.000125;  // SOURCES.md: depth_mm = value x 0.125
     dp.intrinsics = {476.007, 476.007, 313.683, 242.755};
@@ -72,6 +76,7 @@ TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is fo
       ep.matcher.seed = 1;
       ep.matcher.num_threads = 2;
       ep.matcher.crop_extent = crop_extent;
+      ep.matcher.crop_geodesic = geodesic;
       handpose::HandPoseEstimator est(paper_gestures(), ep);
       const handpose::Track* hand = est.process(cloud.points).track("hand");
       REQUIRE(hand != nullptr);
@@ -79,8 +84,9 @@ TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is fo
     }
     return palms;
   };
-  CHECK(count_palms(0.45) >= 6);
-  CHECK(count_palms(0.0) <= 3);
+  CHECK(count_palms(0.45, true) == 8);
+  CHECK(count_palms(0.45, false) <= 6);
+  CHECK(count_palms(0.0, true) <= 3);
   handpose::EstimatorParams bad;
   bad.matcher.crop_radius = 0.0;
   CHECK_THROWS_WITH(handpose::HandPoseEstimator(paper_gestures(), bad), Contains("crop_radius"));

@@ -20,6 +20,7 @@
 #include <handpose/cloud/voxel.hpp>
 #include <handpose/core/random.hpp>
 #include <handpose/core/template_set.hpp>
+#include <handpose/detail/geodesic.hpp>
 #include <handpose/registration/icp.hpp>
 #include <handpose/registration/stochastic_icp.hpp>
 #include <handpose/search/kdtree.hpp>
@@ -107,6 +108,12 @@ struct MatcherParams {
   /// 0 = never. (With a wall removed, a hand's cluster with its forearm is often wider.)
   double crop_extent = 0.45;
   double crop_radius = 0.15;  ///< [m] a hand's reach from its fingertips
+  /// A wide cluster (crop_extent) also gets a second front, around its end farthest from its
+  /// centre along its surface (its geodesic extremity: the fingertips of an arm held out
+  /// sideways, or reaching down from above, where the point nearest the camera is on the body
+  /// or the arm), when that lies beyond crop_radius from the first; a new search runs on both
+  /// and keeps the better fit.
+  bool crop_geodesic = true;
 
   // The tracking module (beyond the paper); each part switchable.
   bool predict = true;  ///< constant velocity on SE(3) before ICP
@@ -287,6 +294,7 @@ namespace detail {
 /// A cluster's points, copied out of the frame, with its tree.
 struct ClusterCloud {
   int id = -1;
+  bool front = false;  ///< a front of a wider cluster of the same id (MatcherParams::crop_extent)
   std::vector<Eigen::Vector3f> points;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   double extent = 0.0;  ///< the longest side of its axis-aligned box [m]
@@ -443,6 +451,8 @@ class PoseMatcher {
  private:
   static constexpr double min_loss_scale = 0.3;  // the loss bound's floor, as a share
   static constexpr double level_rate = 0.1;      // a track's score level: one frame's weight
+  static constexpr double geodesic_cell = 0.02;  // [m] the voxels a geodesic front runs over,
+  static constexpr double geodesic_link = 2.0;   // linked within this many cells
   struct TrackMemory {
     bool active = false;
     std::size_t tpl = 0;  // the reported template
@@ -511,37 +521,73 @@ class PoseMatcher {
     }
     // A cluster wider than a hand may hold a hand before a body at its depth: its front, the
     // points within crop_radius of its point nearest the camera, is a cluster of its own
-    // (with the same id) for a new hand search (search_cluster).
+    // (with the same id) for a new hand search (search_cluster); a second front, at its
+    // geodesic extremity, is made only when a new search runs (geodesic_fronts()). Room is
+    // kept for it, so the trees' clouds do not move.
     cluster_count_ = clusters_.size();
+    geodesic_done_ = !crop_ || !p_.crop_geodesic;
     if (crop_) {
-      const std::size_t kept = clusters_.size();
-      for (std::size_t l = 0; l < kept; ++l) {
-        if (clusters_[l].extent <= p_.crop_extent)
-          continue;
-        Eigen::Vector3f front = clusters_[l].points.front();
-        for (const auto& q : clusters_[l].points) {
-          if (q.z() < front.z())
-            front = q;
-        }
-        detail::ClusterCloud crop;
-        crop.id = clusters_[l].id;
-        crop.points = spare_points();
-        const float r2 = static_cast<float>(p_.crop_radius * p_.crop_radius);
-        for (const auto& q : clusters_[l].points) {
-          if ((q - front).squaredNorm() <= r2)
-            crop.points.push_back(q);
-        }
-        if (crop.points.size() < p_.min_cluster_points) {
-          spare_points_.push_back(std::move(crop.points));
-          continue;
-        }
-        crop.measure();
-        clusters_.push_back(std::move(crop));
+      clusters_.reserve(3 * cluster_count_);
+      for (std::size_t l = 0; l < cluster_count_; ++l) {
+        if (clusters_[l].extent > p_.crop_extent)
+          add_front(l, nearest_to_camera(clusters_[l].points));
       }
     }
     // Trees over the kept clusters (their point vectors no longer move).
     for (auto& cc : clusters_)
       cc.tree = std::make_unique<KdTree<std::vector<Eigen::Vector3f>>>(cc.points);
+  }
+
+  // Appends the front of wide cluster l around `at` (the points within crop_radius of it),
+  // without its tree; nothing when it holds fewer than min_cluster_points.
+  void add_front(std::size_t l, const Eigen::Vector3f& at) {
+    const float r2 = static_cast<float>(p_.crop_radius * p_.crop_radius);
+    detail::ClusterCloud crop;
+    crop.id = clusters_[l].id;
+    crop.front = true;
+    crop.points = spare_points();
+    for (const auto& q : clusters_[l].points) {
+      if ((q - at).squaredNorm() <= r2)
+        crop.points.push_back(q);
+    }
+    if (crop.points.size() < p_.min_cluster_points) {
+      spare_points_.push_back(std::move(crop.points));
+      return;
+    }
+    crop.measure();
+    clusters_.push_back(std::move(crop));
+  }
+
+  // Once a frame, before its first new search: each wide cluster's second front, around the
+  // end farthest from its centre along its surface (MatcherParams::crop_geodesic), when that
+  // lies beyond crop_radius from its first front.
+  void geodesic_fronts() {
+    if (geodesic_done_)
+      return;
+    geodesic_done_ = true;
+    const std::size_t before = clusters_.size();
+    for (std::size_t l = 0; l < cluster_count_; ++l) {
+      const auto& c = clusters_[l];
+      if (c.extent <= p_.crop_extent)
+        continue;
+      const Eigen::Vector3f end = detail::geodesic_extremity(
+          c.points, c.centroid.cast<float>(), geodesic_cell, geodesic_link * geodesic_cell);
+      if ((end - nearest_to_camera(c.points)).norm() > p_.crop_radius)
+        add_front(l, end);
+    }
+    for (std::size_t j = before; j < clusters_.size(); ++j)
+      clusters_[j].tree =
+          std::make_unique<KdTree<std::vector<Eigen::Vector3f>>>(clusters_[j].points);
+  }
+
+  // The point least deep (nearest the camera along its axis); at least one point.
+  [[nodiscard]] static Eigen::Vector3f nearest_to_camera(const std::vector<Eigen::Vector3f>& ps) {
+    Eigen::Vector3f front = ps.front();
+    for (const auto& q : ps) {
+      if (q.z() < front.z())
+        front = q;
+    }
+    return front;
   }
 
   // The cluster nearest to a point (or -1 when none is within max_distance).
@@ -966,11 +1012,26 @@ class PoseMatcher {
       }
       m = {};  // fall back to the full search
     }
-    const int k = search_cluster(avoid);
+    geodesic_fronts();
+    int k = search_cluster(avoid);
     if (k < 0)
       return TrackState::empty;
     auto cs = run(tpls, k, nullptr, nullptr);
-    const std::size_t best = best_of(cs);
+    std::size_t best = best_of(cs);
+    // A front of a wider cluster: its other fronts are searched too, and the better fit kept.
+    const detail::ClusterCloud& first = clusters_[static_cast<std::size_t>(k)];
+    for (std::size_t j = 0; j < clusters_.size(); ++j) {
+      if (&clusters_[j] == &first || static_cast<int>(j) == avoid || !first.front ||
+          !clusters_[j].front || clusters_[j].id != first.id)
+        continue;
+      auto other = run(tpls, static_cast<int>(j), nullptr, nullptr);
+      const std::size_t ob = best_of(other);
+      if (other[ob].score < cs[best].score) {
+        cs = std::move(other);
+        best = ob;
+        k = static_cast<int>(j);
+      }
+    }
     if (!plausible(cs[best], nullptr, nullptr) && p_.detect_loss) {
       report(cs, best, k);
       return TrackState::lost;
@@ -1221,6 +1282,7 @@ class PoseMatcher {
   std::vector<double> scores_;     // smoothed()'s buffer
   bool crop_ = false;              // this frame's clusters may hold a hand before a body
   std::size_t cluster_count_ = 0;  // this frame's clusters, without their fronts
+  bool geodesic_done_ = true;      // this frame's geodesic fronts made (or none wanted)
   int frame_ = 0;
 };
 
