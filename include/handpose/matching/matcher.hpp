@@ -104,8 +104,8 @@ struct MatcherParams {
   /// [m] With no background removed (update()'s `background_removed`; HandPoseEstimator
   /// when no plane came off), a cluster wider than this is no hand but may hold one before a
   /// body at its depth (a sensor close to a person, as the SR305 frames): a new hand search
-  /// takes instead its front, the points within crop_radius of its point nearest the camera.
-  /// 0 = never. (With a wall removed, a hand's cluster with its forearm is often wider.)
+  /// takes instead its front, the points within crop_radius of its point nearest the camera
+  /// (and a second, see crop_geodesic). 0 = never. (With a wall removed, a hand's cluster with its forearm is often wider.)
   double crop_extent = 0.45;
   double crop_radius = 0.15;  ///< [m] a hand's reach from its fingertips
   /// A wide cluster (crop_extent) also gets a second front, around its end farthest from its
