@@ -3,7 +3,8 @@
 //
 // Segmentation benchmarks (issue #3): RANSAC plane and remove_planes on a VGA Kinect-like
 // frame, DBSCAN, Euclidean clusters and k-means on 20,000 points, each beside a plain
-// baseline in the same binary. See benchmarks/README.md.
+// baseline in the same binary; the geodesic extremity of a person's cluster. See
+// benchmarks/README.md.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <handpose/detail/geodesic.hpp>
 #include <handpose/segmentation.hpp>
 #include <support/scenes.hpp>
 
@@ -249,6 +251,29 @@ void BM_Kmeans(benchmark::State& state) {
   state.counters["iterations"] = c.iterations;
 }
 BENCHMARK(BM_Kmeans)->Unit(benchmark::kMillisecond);
+
+// A wide cluster's second front (MatcherParams::crop_geodesic): a body 40 x 50 cm and an arm
+// held out 35 cm, 2 mm apart at 0.6 m (about 53,000 points, an SR305 person cluster's size),
+// with the matcher's cells (2 cm, linked within 4 cm).
+void BM_GeodesicExtremity(benchmark::State& state) {
+  std::vector<Eigen::Vector3f> pts;
+  const auto patch = [&](float x0, float x1, float y0, float y1) {
+    for (float x = x0; x <= x1; x += 0.002f) {
+      for (float y = y0; y <= y1; y += 0.002f)
+        pts.emplace_back(x, y, 0.6f + 0.05f * x * y);
+    }
+  };
+  patch(-0.20f, 0.20f, -0.25f, 0.25f);
+  patch(-0.55f, -0.20f, -0.02f, 0.02f);
+  Eigen::Vector3f end;
+  for (auto _ : state) {
+    end = handpose::detail::geodesic_extremity(pts, Eigen::Vector3f(0.0f, 0.0f, 0.6f), 0.02, 0.04);
+    benchmark::DoNotOptimize(end.data());
+  }
+  state.counters["points"] = static_cast<double>(pts.size());
+  state.counters["end_x"] = end.x();
+}
+BENCHMARK(BM_GeodesicExtremity)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
