@@ -368,16 +368,26 @@ TEST_CASE("a gesture track's loss bound follows the depth noise down too (a hand
   CHECK_THROWS_WITH(HandPoseEstimator(set, p), Contains("loss_depth"));
 }
 
-TEST_CASE("a track that slides fast is checked from its last pose (doubled noise)", "[matching]") {
-  // The gestures sequence with doubled noise, from gun (frame 50) into approach_1 (60 on).
-  // After the change the fit slides along the forearm and the constant-velocity start carries
-  // it further each frame (9 cm off by frame 80 here) while its score stays inside the bound;
-  // ICP from the last pose as a second start keeps it on the hand.
+namespace {
+
+// The gesture templates alone (Algorithm 2's set).
+TemplateSet gesture_templates() {
   TemplateSet set;
   for (const auto& t : all_templates().templates) {
     if (t.kind == TemplateKind::gesture)
       set.add(t);
   }
+  return set;
+}
+
+}  // namespace
+
+TEST_CASE("a track that slides fast is checked from its last pose (doubled noise)", "[matching]") {
+  // The gestures sequence with doubled noise, from gun (frame 50) into approach_1 (60 on).
+  // After the change the fit slides along the forearm and the constant-velocity start carries
+  // it further each frame (9 cm off by frame 80 here) while its score stays inside the bound;
+  // ICP from the last pose as a second start keeps it on the hand.
+  const TemplateSet set = gesture_templates();
   const auto seq = hs::make_sequence("gestures", {.seed = 1, .noise_scale = 2.0});
   const auto worst_error = [&](const EstimatorParams& p) {
     HandPoseEstimator est(set, p);
@@ -489,15 +499,6 @@ TEST_CASE("LabelHysteresis: a clear change switches in switch_frames, a small st
 }
 
 namespace {
-
-TemplateSet gesture_templates() {
-  TemplateSet set;
-  for (const auto& t : all_templates().templates) {
-    if (t.kind == TemplateKind::gesture)
-      set.add(t);
-  }
-  return set;
-}
 
 // Runs the gestures sequence over frames [from, to) and counts the frames whose hand is
 // within 15 mm of the truth.

@@ -105,7 +105,8 @@ struct MatcherParams {
   /// when no plane came off), a cluster wider than this is no hand but may hold one before a
   /// body at its depth (a sensor close to a person, as the SR305 frames): a new hand search
   /// takes instead its front, the points within crop_radius of its point nearest the camera
-  /// (and a second, see crop_geodesic). 0 = never. (With a wall removed, a hand's cluster with its forearm is often wider.)
+  /// (and a second, see crop_geodesic). 0 = never. (With a wall removed, a hand's cluster with its
+  /// forearm is often wider.)
   double crop_extent = 0.45;
   double crop_radius = 0.15;  ///< [m] a hand's reach from its fingertips
   /// A wide cluster (crop_extent) also gets a second front, around its end farthest from its
@@ -490,7 +491,9 @@ class PoseMatcher {
     cluster_count_ = 0;
     if (c.cluster_count <= 0)
       return;
-    std::vector<detail::ClusterCloud> all(static_cast<std::size_t>(c.cluster_count));
+    std::vector<detail::ClusterCloud>& all = all_;  // one per label; its room is kept
+    all.clear();
+    all.resize(static_cast<std::size_t>(c.cluster_count));
     std::vector<std::uint8_t>& wanted = wanted_;  // clusters large enough to keep
     wanted.assign(all.size(), 0);
     for (std::size_t l = 0; l < all.size() && l < c.sizes.size(); ++l) {
@@ -1275,6 +1278,7 @@ class PoseMatcher {
   std::vector<detail::ClusterCloud> clusters_;
   std::vector<std::vector<Eigen::Vector3f>> spare_points_;  // buffers of past clusters
   std::vector<std::uint8_t> wanted_;
+  std::vector<detail::ClusterCloud> all_;  // gather()'s clusters by label
   TrackMemory hand_, object_;
   int object_cluster_ = -1;
   bool interacting_ = false;
