@@ -360,6 +360,7 @@ TEST_CASE("a gesture track's loss bound follows the depth noise down too (a hand
   p.matcher.second_start_step = std::numeric_limits<double>::infinity();  // this alone
   p.matcher.recheck = false;
   p.matcher.confirm_searches = 0;
+  p.matcher.shared_score_box = false;
   CHECK(share_right(p) > 0.9);
   // The bound held at its 1.8 m value (loss_depth at the hand's depth): the wrong fit stays.
   p.matcher.loss_depth = 1.2;
@@ -405,6 +406,7 @@ TEST_CASE("a track that slides fast is checked from its last pose (doubled noise
   p.matcher.seed = 1;
   p.matcher.recheck = false;  // this alone
   p.matcher.confirm_searches = 0;
+  p.matcher.shared_score_box = false;
   CHECK(worst_error(p) < 0.03);
   p.matcher.second_start_step = std::numeric_limits<double>::infinity();
   CHECK(worst_error(p) > 0.05);
@@ -457,8 +459,10 @@ TEST_CASE("in a grasp the hidden parts of hand and object are left out of the tr
   CHECK_THROWS_WITH(HandPoseEstimator(all_templates(), p), Contains("trim_fraction"));
 }
 
-TEST_CASE("LabelHysteresis: a clear change switches in switch_frames, a small steady lead later",
-          "[matching]") {
+TEST_CASE(
+    "LabelHysteresis: a clear change switches at once, a lead of the margin in "
+    "switch_frames, a small steady lead later",
+    "[matching]") {
   constexpr double margin = 0.08;
   constexpr int frames = 2;
   const auto run = [&](const std::vector<std::vector<double>>& seq) {
@@ -471,8 +475,12 @@ TEST_CASE("LabelHysteresis: a clear change switches in switch_frames, a small st
     }
     return out;
   };
-  // A clear change: label 1 leads by 30% from frame 1 on; it takes over on frame 2.
+  // A clear change: label 1 leads by 30% from frame 1 on (past 0.08 x 2 in one frame); it
+  // takes over on frame 1.
   CHECK(run({{1.0, 1.2}, {1.0, 0.7}, {1.0, 0.7}, {1.0, 0.7}}) ==
+        std::vector<std::size_t>{0, 1, 1, 1});
+  // A lead of 10% a frame: on its second frame (0.2 >= 0.16).
+  CHECK(run({{1.0, 1.2}, {1.0, 0.9}, {1.0, 0.9}, {1.0, 0.9}}) ==
         std::vector<std::size_t>{0, 0, 1, 1});
   // A lead of 3% each frame: no single frame passes the margin, the sum does on the 6th frame
   // (0.03 x 6 >= 0.16).
@@ -545,4 +553,34 @@ TEST_CASE("a track a full search found is searched for again on the next frames"
   CHECK(frames_on_the_hand(seq, 0, 15, p) <= 3);
   p.matcher.confirm_searches = -1;
   CHECK_THROWS_WITH(HandPoseEstimator(gesture_templates(), p), Contains("confirm_searches"));
+}
+
+TEST_CASE("the gesture templates are scored on the same points: a fist at 2.5 m is a fist",
+          "[matching][slow]") {
+  // At 2.5 m (seed 3) a fist and a thumbs-up fit the hand about equally, and with each
+  // template's score counting only the cluster points inside its own box (the fist's leaves
+  // out those where a thumb would be) the thumbs-up scored lower on every frame of the fist,
+  // 20-39. Scored over the gesture templates' shared width and depth, the fist wins them.
+  hs::TemplateParams tp;
+  tp.distance = 2.5;
+  TemplateSet set;
+  for (const auto& t : hs::make_templates(tp).templates) {
+    if (t.kind == TemplateKind::gesture)
+      set.add(t);
+  }
+  const auto seq = hs::make_sequence("gestures", {.seed = 3, .hand_distance = 2.5});
+  const auto fists = [&](const EstimatorParams& p) {
+    HandPoseEstimator est(set, p);
+    int n = 0;
+    for (std::size_t i = 0; i < 40; ++i) {
+      const Track* h = est.process(seq.render(i).points).track("hand");
+      if (i >= 20)
+        n += h != nullptr && h->template_name == "fist";
+    }
+    return n;
+  };
+  EstimatorParams p = gesture_params();
+  CHECK(fists(p) >= 15);
+  p.matcher.shared_score_box = false;
+  CHECK(fists(p) <= 5);
 }

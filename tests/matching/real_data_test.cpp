@@ -57,10 +57,11 @@ TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is fo
   // A coded-light sensor 0.5-0.6 m from the person: in most frames the hand and the body
   // behind it form one cluster 0.5-0.66 m wide. A cluster wider than a hand is searched on its
   // fronts (MatcherParams::crop_extent, crop_radius, crop_geodesic): the points around its
-  // point nearest the camera, and around its geodesic extremity. As one cluster, 3 of the 8
-  // were a palm; with the nearest point's front alone, 6 (frame 50 holds the arm out
-  // sideways, frame 170 reaches down from above: their nearest points are on the body and
-  // the arm).
+  // point nearest the camera, and around its geodesic extremity. As one cluster, 5 of the 8
+  // are a palm (3 before the gesture templates shared their score box,
+  // MatcherParams::shared_score_box); with the nearest point's front alone, 6 (frame 50 holds
+  // the arm out sideways, frame 170 reaches down from above: their nearest points are on the
+  // body and the arm).
   const auto count_palms = [](double crop_extent, bool geodesic) {
     io::DepthParams dp;
     dp.scale = 0.000125;  // SOURCES.md: depth_mm = value x 0.125
@@ -86,7 +87,7 @@ TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is fo
   };
   CHECK(count_palms(0.45, true) == 8);
   CHECK(count_palms(0.45, false) <= 6);
-  CHECK(count_palms(0.0, true) <= 3);
+  CHECK(count_palms(0.0, true) <= 5);
   handpose::EstimatorParams bad;
   bad.matcher.crop_radius = 0.0;
   CHECK_THROWS_WITH(handpose::HandPoseEstimator(paper_gestures(), bad), Contains("crop_radius"));

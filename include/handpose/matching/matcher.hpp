@@ -150,11 +150,22 @@ struct MatcherParams {
   double recheck_ratio = 1.15;
   int recheck_frames = 3;
   int recheck_patience = 15;
-  /// Hysteresis on the gesture label: another template takes over only when its score beats
-  /// the current one's by switch_margin (relative) on switch_frames frames in a row.
+  /// Hysteresis on the gesture label (LabelHysteresis): another template takes over when its
+  /// relative lead over the current one, summed over the frames (a frame behind subtracts),
+  /// reaches switch_margin x switch_frames: in one frame on a clear change, in switch_frames
+  /// frames at a lead of switch_margin, later on a smaller steady lead.
   bool smooth = true;
   double switch_margin = 0.08;
   int switch_frames = 2;
+  /// The score's data -> template term compares the gesture templates on the same points: for
+  /// each it counts the cluster points within the box, in the hand frame, that spans all the
+  /// gesture templates matched across (x, the hand's width) and depth (z, the palm normal),
+  /// and its own length (y, wrist to fingertips: the forearm beyond its wrist stays out).
+  /// Off, each template's own box: a fist's leaves out, uncounted, the points where a
+  /// thumbs-up's thumb would be, so the thumbs-up cannot win there by covering them.
+  /// Gestures (Algorithm 2) only: in a grasping scene the object lies within that width of
+  /// the hand (with it, `ball`'s object error with doubled noise went from 7.8 to 11.9 mm).
+  bool shared_score_box = true;
 
   void validate() const {
     search.validate();
@@ -233,11 +244,11 @@ struct FrameResult {
 /// Hysteresis on a label chosen frame by frame by the lowest score (PoseMatcher's gesture
 /// label). The best other label gathers evidence against the current one: each frame its
 /// relative lead, 1 - its score / the current's (negative while it is behind; the sum is kept
-/// at 0 or above). It takes over once the sum reaches margin x frames in at least `frames`
-/// frames where it was the best. A clear change (a lead past the margin) switches in `frames`
-/// frames; a small lead held over many frames (a fist and a thumbs-up at 2.5 m, where the
-/// thumb is within the depth noise) switches too, later, where a per-frame bound would keep
-/// whichever label came first for good; a lead that comes and goes does not.
+/// at 0 or above). It takes over once the sum reaches margin x frames: at once on a clear
+/// change (the old template fits 30-40% worse on a gesture change's first frame), in `frames`
+/// frames at a lead of `margin`, and later on a small lead held over many frames (a fist and
+/// a thumbs-up at 2.5 m, where the thumb is within the depth noise), where a per-frame bound
+/// would keep whichever label came first for good; a lead that comes and goes does not.
 class LabelHysteresis {
  public:
   static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
@@ -245,7 +256,6 @@ class LabelHysteresis {
   /// Forgets the challenger (a new track, or a new current label from elsewhere).
   void reset() noexcept {
     challenger_ = none;
-    frames_ = 0;
     evidence_ = 0.0;
   }
 
@@ -274,9 +284,7 @@ class LabelHysteresis {
     const double lead =
         std::isfinite(scores[challenger_]) ? 1.0 - scores[challenger_] / scores[current] : -1.0;
     evidence_ = std::max(0.0, evidence_ + lead);
-    if (challenger_ == best)
-      ++frames_;
-    if (frames_ >= frames && evidence_ >= margin * frames) {
+    if (evidence_ >= margin * frames) {
       const std::size_t next = challenger_;
       reset();
       return next;
@@ -286,7 +294,6 @@ class LabelHysteresis {
 
  private:
   std::size_t challenger_ = none;
-  int frames_ = 0;
   double evidence_ = 0.0;
 };
 
@@ -329,7 +336,8 @@ struct PreparedTemplate {
   std::vector<Eigen::Vector3f> cloud;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   double reach = 0.0;
-  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();  // model-frame box
+  /// The score's box in the model frame: the cloud's, or wider (MatcherParams::shared_score_box)
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
   /// Over `cloud`, in the model's frame: the score's data -> template distances are found
   /// there (rigid motions keep distances), so no tree is built per frame.
   std::unique_ptr<KdTree<std::vector<Eigen::Vector3f>>> tree;
@@ -413,6 +421,8 @@ class PoseMatcher {
       }
       approach_ = present.empty() ? gestures_ : pick(present, TemplateKind::gesture);
     }
+    if (p_.shared_score_box && !grasping_)
+      share_boxes();
   }
 
   [[nodiscard]] const TemplateSet& templates() const noexcept { return set_; }
@@ -467,6 +477,23 @@ class PoseMatcher {
     Eigen::Isometry3d anchor = Eigen::Isometry3d::Identity();  // the last pose at the level
     int confirm = 0;  // full searches still to run on a track a full search found
   };
+
+  // MatcherParams::shared_score_box: the gesture templates matched against each other get
+  // their boxes' union across x and z.
+  void share_boxes() {
+    Eigen::Vector3d lo = prepared_[gestures_.front()].lo, hi = prepared_[gestures_.front()].hi;
+    for (const std::size_t t : gestures_) {
+      lo = lo.cwiseMin(prepared_[t].lo);
+      hi = hi.cwiseMax(prepared_[t].hi);
+    }
+    for (const std::size_t t : gestures_) {
+      auto& pt = prepared_[t];
+      pt.lo.x() = lo.x();
+      pt.lo.z() = lo.z();
+      pt.hi.x() = hi.x();
+      pt.hi.z() = hi.z();
+    }
+  }
 
   // --- Frame data ------------------------------------------------------------------------
 
@@ -694,8 +721,8 @@ class PoseMatcher {
 
   // The score's data -> template part: the mean square distance of the cluster's points (at
   // most 800 of them) to template tpl placed at T. `boxed`: only the points inside the
-  // template's model-frame box (1 cm wider) count: a forearm beyond the wrist, or a
-  // neighbour, is not the template's to cover.
+  // template's score box (PreparedTemplate::lo, hi; 1 cm wider) count: a forearm beyond the wrist,
+  // or a neighbour, is not the template's to cover.
   [[nodiscard]] double uncovered_ms(std::size_t tpl, int k, const Eigen::Isometry3d& T,
                                     bool boxed) const {
     const auto& pt = prepared_[tpl];
