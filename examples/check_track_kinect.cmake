@@ -32,7 +32,7 @@ if(CASE STREQUAL "synthetic")
   endif()
   list(GET lines 0 first)
   foreach(key "\"frame\": 0" "\"state\": \"searching\"" "\"role\": \"object\"" "\"template\": \"ball\""
-          "\"T_camera_model\": [" "\"candidates\": [" "\"probability\": " "\"timings_ms\": {\"planes\": "
+          "\"T_camera_model\": [" "\"candidates\": [" "\"score\": " "\"probability\": " "\"timings_ms\": {\"planes\": "
           "\"truth\": {\"gesture\": " "\"T_camera_hand\": [" "\"touching\": false")
     expect_contains("${first}" "${key}")
   endforeach()

@@ -530,7 +530,7 @@ std::string json_frame(long frame, const handpose::FrameResult& r, const Input& 
     for (std::size_t c = 0; c < t.candidates.size(); ++c) {
       const auto& cd = t.candidates[c];
       s += (c ? ", " : "") + std::string("{\"template\": ") + json_string(cd.template_name) +
-           ", \"rmse\": " + json_number(cd.rmse) +
+           ", \"rmse\": " + json_number(cd.rmse) + ", \"score\": " + json_number(cd.score) +
            ", \"probability\": " + json_number(cd.probability) + "}";
     }
     s += "]}";
