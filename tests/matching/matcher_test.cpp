@@ -371,10 +371,11 @@ TEST_CASE("a gesture track's loss bound follows the depth noise down too (a hand
 
 namespace {
 
-// The gesture templates alone (Algorithm 2's set).
-TemplateSet gesture_templates() {
+// The gesture templates alone (Algorithm 2's set), of `from` (the 1.8 m templates unless
+// given).
+TemplateSet gesture_templates(const TemplateSet& from = all_templates()) {
   TemplateSet set;
-  for (const auto& t : all_templates().templates) {
+  for (const auto& t : from.templates) {
     if (t.kind == TemplateKind::gesture)
       set.add(t);
   }
@@ -563,11 +564,7 @@ TEST_CASE("the gesture templates are scored on the same points: a fist at 2.5 m 
   // 20-39. Scored over the gesture templates' shared width and depth, the fist wins them.
   hs::TemplateParams tp;
   tp.distance = 2.5;
-  TemplateSet set;
-  for (const auto& t : hs::make_templates(tp).templates) {
-    if (t.kind == TemplateKind::gesture)
-      set.add(t);
-  }
+  const TemplateSet set = gesture_templates(hs::make_templates(tp));
   const auto seq = hs::make_sequence("gestures", {.seed = 3, .hand_distance = 2.5});
   const auto fists = [&](const EstimatorParams& p) {
     HandPoseEstimator est(set, p);
