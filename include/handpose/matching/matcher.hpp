@@ -462,8 +462,8 @@ class PoseMatcher {
  private:
   static constexpr double min_loss_scale = 0.3;  // the loss bound's floor, as a share
   static constexpr double level_rate = 0.1;      // a track's score level: one frame's weight
-  static constexpr double geodesic_cell = 0.02;  // [m] the voxels a geodesic front runs over,
-  static constexpr double geodesic_link = 2.0;   // linked within this many cells
+  static constexpr double geodesic_cell = 0.02;  // [m] a geodesic front's voxels, each
+  static constexpr double geodesic_link = 2.0;   // linked to those within this many cells
   struct TrackMemory {
     bool active = false;
     std::size_t tpl = 0;  // the reported template
@@ -1050,9 +1050,9 @@ class PoseMatcher {
     std::size_t best = best_of(cs);
     // A front of a wider cluster: its other fronts are searched too, and the better fit kept.
     const detail::ClusterCloud& first = clusters_[static_cast<std::size_t>(k)];
-    for (std::size_t j = 0; j < clusters_.size(); ++j) {
-      if (&clusters_[j] == &first || static_cast<int>(j) == avoid || !first.front ||
-          !clusters_[j].front || clusters_[j].id != first.id)
+    for (std::size_t j = 0; j < clusters_.size() && first.front; ++j) {
+      const auto& c = clusters_[j];
+      if (&c == &first || static_cast<int>(j) == avoid || !c.front || c.id != first.id)
         continue;
       auto other = run(tpls, static_cast<int>(j), nullptr, nullptr);
       const std::size_t ob = best_of(other);
