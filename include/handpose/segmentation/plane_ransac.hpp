@@ -684,13 +684,20 @@ PlaneFit plane_ransac(const PlaneInput<Cloud>& in, const PlaneRansacParams& p,
     candidates.push_back({c, c_count});
   }
   // The candidate best on the scoring points first: it gets its moments in the counting pass
-  // (the others only a count; moments follow if one of them wins on all points).
-  std::stable_sort(candidates.begin(), candidates.end(),
-                   [](const auto& x, const auto& y) { return x.second > y.second; });
+  // (the others only a count; moments follow if one of them wins on all points). Their
+  // order is sorted, not they: std::stable_sort's buffer ignores a Vector4d's alignment,
+  // which AVX code (-march=native) needs.
+  std::vector<std::size_t> order(candidates.size());
+  for (std::size_t i = 0; i < order.size(); ++i)
+    order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+    return candidates[x].second > candidates[y].second;
+  });
   // Candidates that converged to the same plane (within 2 deg and half the threshold at
   // ref) are counted once.
   std::vector<Eigen::Vector4d> planes;
-  for (const auto& c : candidates) {
+  for (const std::size_t i : order) {
+    const auto& c = candidates[i];
     const bool seen = std::any_of(planes.begin(), planes.end(), [&](const Eigen::Vector4d& q) {
       const double cosine = c.first.head<3>().dot(q.head<3>());
       const double offset = cosine >= 0.0 ? c.first[3] - q[3] : c.first[3] + q[3];
