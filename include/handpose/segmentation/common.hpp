@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -83,6 +84,25 @@ void append_kept(std::vector<std::uint32_t>& out, std::size_t len, Id&& id, Keep
   for (std::size_t j = 0; j < len; ++j) {
     buf[k] = static_cast<std::uint32_t>(id(j));
     k += keep(j) ? 1 : 0;
+  }
+  out.insert(out.end(), buf, buf + k);
+}
+
+/// Appends id(j) for every set bit j of `bits` (j < 64), in order, a run of consecutive bits
+/// at a time: a chunk that is nearly all kept (a wall's points, but for a few) costs a few
+/// runs, not a test per point.
+template <class Id>
+void append_bits(std::vector<std::uint32_t>& out, std::uint64_t bits, Id&& id) {
+  std::uint32_t buf[64];
+  std::size_t k = 0;
+  while (bits != 0) {
+    const int first = std::countr_zero(bits);
+    const int end = first + std::countr_one(bits >> first);  // one past the run
+    for (int j = first; j < end; ++j)  // (k is not advanced per point: this vectorises)
+      buf[k + static_cast<std::size_t>(j - first)] =
+          static_cast<std::uint32_t>(id(static_cast<std::size_t>(j)));
+    k += static_cast<std::size_t>(end - first);
+    bits = end >= 64 ? 0 : bits & (~std::uint64_t{0} << end);
   }
   out.insert(out.end(), buf, buf + k);
 }

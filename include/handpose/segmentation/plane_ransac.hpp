@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -204,20 +205,28 @@ void for_each_chunk(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref, int
                    auto fn = block_fn(b, first, last);
                    alignas(16) float X[plane_chunk], Y[plane_chunk], Z[plane_chunk];
                    const Eigen::Vector3f fref = ref.cast<float>();
+                   const bool whole = in.indices.empty();
                    for (std::size_t c0 = first; c0 < last; c0 += plane_chunk) {
                      const std::size_t len = std::min(plane_chunk, last - c0);
-                     for (std::size_t j = 0; j < len; ++j) {
+                     const auto read = [&](std::size_t j, std::size_t id) {
                        if constexpr (std::is_same_v<scalar_of<Cloud>, float>) {
-                         const Eigen::Vector3f q = point_at(in.cloud, in.id(c0 + j));
+                         const Eigen::Vector3f q = point_at(in.cloud, id);
                          X[j] = q.x() - fref.x();
                          Y[j] = q.y() - fref.y();
                          Z[j] = q.z() - fref.z();
                        } else {
-                         const Eigen::Vector3d r = in.point(c0 + j) - ref;
+                         const Eigen::Vector3d r = point3d(in.cloud, id) - ref;
                          X[j] = static_cast<float>(r.x());
                          Y[j] = static_cast<float>(r.y());
                          Z[j] = static_cast<float>(r.z());
                        }
+                     };
+                     if (whole) {  // (one loop each: the test is not made per point)
+                       for (std::size_t j = 0; j < len; ++j)
+                         read(j, c0 + j);
+                     } else {
+                       for (std::size_t j = 0; j < len; ++j)
+                         read(j, in.indices[c0 + j]);
                      }
                      for (std::size_t j = len; j < plane_chunk; ++j)
                        X[j] = Y[j] = Z[j] = std::numeric_limits<float>::quiet_NaN();
@@ -359,65 +368,72 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
     double thr;
     Part* part;
     f4 a, b, c, d, t;
+    // |v| by clearing the sign bit.
+    static f4 abs4(f4 v) { return reinterpret_cast<f4>(reinterpret_cast<i4>(v) & 0x7fffffff); }
+    // Bit l of the result: lane l of m is set.
+    static std::uint64_t bits4(i4 m) {
+      const i4 b = m & i4{1, 2, 4, 8};
+      return static_cast<std::uint64_t>(b[0] | b[1] | b[2] | b[3]);
+    }
     void operator()(std::size_t c0, std::size_t len, const float* X, const float* Y,
                     const float* Z) {
-      alignas(16) std::int32_t M[plane_chunk];
-      alignas(16) std::int32_t F[plane_chunk];  // finite
-      alignas(16) float D[plane_chunk];
-      alignas(16) double D2[plane_chunk];
-      i4 bad{};
+      // One vectorised pass: each point's side as bits, the inliers' squared distances, and
+      // whether any point lies within float rounding of the threshold (about 1e-7 of the
+      // coordinates), where double decides below.
+      std::uint64_t in_bits = 0, rest_bits = 0;  // bit j: point j is an inlier / finite off
       i4 near_any{};
+      i4 finite_lanes{};  // -1 per finite lane
+      f4 d2v{};
       const f4 tiny = f4{} + 1e-6f;
       for (std::size_t j = 0; j < plane_chunk; j += 4) {
         const f4 x = f4_load(X + j), y = f4_load(Y + j), z = f4_load(Z + j);
         const f4 dist = a * x + b * y + c * z + d;
-        const i4 inl = (dist <= t) & (dist >= -t);
-        std::memcpy(M + j, &inl, sizeof inl);
-        std::memcpy(D + j, &dist, sizeof dist);
-        // Within float rounding of the threshold (about 1e-7 of the coordinates)?
-        const f4 ad = dist < f4{} ? -dist : dist;
-        const f4 gap = ad - t;
-        const f4 ag = gap < f4{} ? -gap : gap;
-        const f4 ax = x < f4{} ? -x : x, ay = y < f4{} ? -y : y, az = z < f4{} ? -z : z;
-        near_any |= ag <= tiny * (f4{} + 1.0f + ax + ay + az);
-        // Non-finite: x - x is not 0 for NaN or infinity.
-        const i4 finite = ((x - x) == f4{}) & ((y - y) == f4{}) & ((z - z) == f4{});
-        std::memcpy(F + j, &finite, sizeof finite);
-        bad -= ~finite;
+        const i4 inl = (dist <= t) & (dist >= -t);  // never for NaN
+        // A non-finite coordinate makes the distance non-finite (0 x inf is NaN too).
+        const i4 finite = (dist - dist) == f4{};
+        const f4 wd = f4_mask(dist, inl);
+        d2v += wd * wd;
+        near_any |= abs4(abs4(dist) - t) <= tiny * (f4{} + 1.0f + abs4(x) + abs4(y) + abs4(z));
+        finite_lanes += finite;
+        in_bits |= bits4(inl) << j;
+        rest_bits |= bits4(finite & ~inl) << j;
       }
-      // The padding lanes of a short chunk are NaN: not holes of the cloud.
-      part->bad +=
-          static_cast<std::size_t>(bad[0] + bad[1] + bad[2] + bad[3]) - (plane_chunk - len);
-      const bool near = (near_any[0] | near_any[1] | near_any[2] | near_any[3]) != 0;
-      if (near) [[unlikely]] {
-        for (std::size_t j = 0; j < len; ++j) {
-          const float ad = std::abs(D[j]);
-          if (std::abs(ad - static_cast<float>(thr)) <=
-              1e-6f * (1.0f + std::abs(X[j]) + std::abs(Y[j]) + std::abs(Z[j]))) {
-            const double dj = h->template head<3>().dot(in->point(c0 + j) - *ref) + (*h)[3];
-            M[j] = std::abs(dj) <= thr ? -1 : 0;
-            D2[j] = dj * dj;
-          } else {
-            D2[j] = static_cast<double>(D[j]) * D[j];
-          }
-        }
-      } else {
-        for (std::size_t j = 0; j < len; ++j)
-          D2[j] = static_cast<double>(D[j]) * D[j];
+      // The padding lanes of a short chunk are NaN: not finite, and not holes of the cloud.
+      part->bad += len - static_cast<std::size_t>(-(finite_lanes[0] + finite_lanes[1] +
+                                                    finite_lanes[2] + finite_lanes[3]));
+      const auto id = [&](std::size_t j) { return in->id(c0 + j); };
+      if ((near_any[0] | near_any[1] | near_any[2] | near_any[3]) == 0) [[likely]] {
+        part->d2 += f4_sum(d2v);
+        append_bits(*part->out, in_bits, id);
+        if (part->rest != nullptr)
+          append_bits(*part->rest, rest_bits, id);
+        return;
+      }
+      // Within float rounding of the threshold: double decides on the same coordinates, and
+      // gives the squared distance.
+      alignas(16) float D[plane_chunk];
+      for (std::size_t j = 0; j < plane_chunk; j += 4) {
+        const f4 dist = a * f4_load(X + j) + b * f4_load(Y + j) + c * f4_load(Z + j) + d;
+        std::memcpy(D + j, &dist, sizeof dist);
       }
       double d2 = 0.0;
-      const auto id = [&](std::size_t j) { return in->id(c0 + j); };
-      const auto keep = [&](std::size_t j) {
-        const bool inside = M[j] != 0;
-        d2 += inside ? D2[j] : 0.0;
-        return inside;
-      };
-      if (part->rest != nullptr)
-        append_split(*part->out, *part->rest, len, id, keep,
-                     [&](std::size_t j) { return M[j] == 0 && F[j] != 0; });
-      else
-        append_kept(*part->out, len, id, keep);
+      for (std::size_t j = 0; j < len; ++j) {
+        const std::uint64_t bit = std::uint64_t{1} << j;
+        double dj = static_cast<double>(D[j]);
+        if ((rest_bits | in_bits) & bit &&
+            std::abs(std::abs(D[j]) - static_cast<float>(thr)) <=
+                1e-6f * (1.0f + std::abs(X[j]) + std::abs(Y[j]) + std::abs(Z[j]))) {
+          dj = h->template head<3>().dot(in->point(c0 + j) - *ref) + (*h)[3];
+          const bool inside = std::abs(dj) <= thr;
+          in_bits = inside ? in_bits | bit : in_bits & ~bit;
+          rest_bits = inside ? rest_bits & ~bit : rest_bits | bit;
+        }
+        d2 += in_bits & bit ? dj * dj : 0.0;
+      }
       part->d2 += d2;
+      append_bits(*part->out, in_bits, id);
+      if (part->rest != nullptr)
+        append_bits(*part->rest, rest_bits, id);
     }
     void finish() {}
   };
