@@ -107,24 +107,6 @@ void append_bits(std::vector<std::uint32_t>& out, std::uint64_t bits, Id&& id) {
   out.insert(out.end(), buf, buf + k);
 }
 
-/// append_kept() into `kept`, and into `rest` every id with to_rest(j) (those not kept, or
-/// fewer), in one pass.
-template <class Id, class Keep, class ToRest>
-void append_split(std::vector<std::uint32_t>& kept, std::vector<std::uint32_t>& rest,
-                  std::size_t len, Id&& id, Keep&& keep, ToRest&& to_rest) {
-  std::uint32_t a[kept_chunk], b[kept_chunk];
-  std::size_t ka = 0, kb = 0;
-  for (std::size_t j = 0; j < len; ++j) {
-    const auto v = static_cast<std::uint32_t>(id(j));
-    a[ka] = v;
-    b[kb] = v;
-    ka += keep(j) ? 1 : 0;
-    kb += to_rest(j) ? 1 : 0;
-  }
-  kept.insert(kept.end(), a, a + ka);
-  rest.insert(rest.end(), b, b + kb);
-}
-
 /// The finite points of an input (a whole cloud, or cloud[indices]) as cloud indices, with
 /// their positions in the input; checks the indices.
 struct FiniteInput {

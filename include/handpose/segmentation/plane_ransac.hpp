@@ -191,7 +191,7 @@ inline constexpr std::size_t plane_block = 16384;  // points per block of a pass
 // Point evaluations a batch of hypotheses must hold before it is scored on several threads.
 inline constexpr double parallel_min_work = 2.0 * 1024 * 1024;
 inline constexpr std::size_t plane_chunk = 64;  // points read into float arrays at once
-static_assert(plane_chunk <= kept_chunk, "a chunk's inliers go through append_kept");
+static_assert(plane_chunk == 64, "a chunk's sides are 64-bit masks (append_bits)");
 
 /// Reads the input 64 points at a time into float arrays relative to ref (NaN for holes and
 /// for the padding of a short last chunk) and calls fn(first, len, X, Y, Z) on each, over
