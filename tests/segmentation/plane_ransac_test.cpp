@@ -24,8 +24,7 @@ constexpr double pi = 3.14159265358979323846;
 const float nan_f = std::numeric_limits<float>::quiet_NaN();
 
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::acos(std::clamp(std::abs(a.normalized().dot(b.normalized())), 0.0, 1.0)) * 180.0 /
-         pi;
+  return std::acos(std::clamp(std::abs(a.normalized().dot(b.normalized())), 0.0, 1.0)) * 180.0 / pi;
 }
 
 // A plane patch with Gaussian noise along its normal, plus uniform outliers in a box.
@@ -46,8 +45,8 @@ PlaneScene noisy_plane(std::uint64_t seed, std::size_t inliers, std::size_t outl
   const Eigen::Vector3d u = s.normal.unitOrthogonal();
   const Eigen::Vector3d v = s.normal.cross(u);
   for (std::size_t i = 0; i < inliers; ++i) {
-    const Eigen::Vector3d p = centre + (rng.unit() - 0.5) * u + (rng.unit() - 0.5) * v +
-                              sigma * rng.normal() * s.normal;
+    const Eigen::Vector3d p =
+        centre + (rng.unit() - 0.5) * u + (rng.unit() - 0.5) * v + sigma * rng.normal() * s.normal;
     s.points.push_back(p.cast<float>());
   }
   for (std::size_t i = 0; i < outliers; ++i)
@@ -143,15 +142,13 @@ TEST_CASE("fit_plane_ransac: seeds and threads", "[segmentation][threads]") {
   CHECK(angle_deg(reseeded.plane.head<3>(), one.plane.head<3>()) < 0.3);  // same plane, found anew
 }
 
-TEST_CASE("fit_plane_ransac: iterations, confidence and scoring on every point",
-          "[segmentation]") {
+TEST_CASE("fit_plane_ransac: iterations, confidence and scoring on every point", "[segmentation]") {
   const auto s = noisy_plane(4, 3000, 3000, 0.003);
   const auto all = fit_plane_ransac(
       s.points, {.distance_threshold = 0.01, .max_iterations = 200, .confidence = 1.0});
   CHECK(all.iterations == 200);  // confidence 1: every sample drawn
   check_invariants(s.points, all, 0.01);
-  const auto capped =
-      fit_plane_ransac(s.points, {.distance_threshold = 0.01, .max_iterations = 7});
+  const auto capped = fit_plane_ransac(s.points, {.distance_threshold = 0.01, .max_iterations = 7});
   CHECK(capped.iterations <= 7);
   const auto exhaustive =
       fit_plane_ransac(s.points, {.distance_threshold = 0.01, .scoring_points = 0});
@@ -206,6 +203,43 @@ TEST_CASE("fit_plane_ransac: holes, double clouds, organised clouds and index su
   }
   CHECK(fs.inliers.size() == expected);
   CHECK(fs.skipped_nonfinite > 0);
+}
+
+TEST_CASE("fit_plane_ransac: at the threshold, 1e-9 of it decides (float cannot, double does)",
+          "[segmentation]") {
+  // A double cloud on the plane z = 0.5 (a 100 x 100 grid), and 2 x 300 pairs of points off it
+  // at thr (1 - 1e-9) or thr (1 + 1e-9), one above and one below. The plane is the minimal
+  // sample's (no refit: a least-squares plane could tilt to take in more of the points at the
+  // boundary), three grid points: z = 0.5 exactly. The two sets are 3e-11 m apart, less than
+  // float resolves (a distance of 0.015 to 1e-9 m), so the collect pass hands them to double;
+  // deciding them in float fails this test.
+  const double thr = 0.015;
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < 100; ++i) {
+    for (int j = 0; j < 100; ++j)
+      pts.emplace_back(-0.5 + 0.01 * i, -0.5 + 0.01 * j, 0.5);
+  }
+  std::vector<std::uint8_t> expect(pts.size(), 1);
+  handpose::Rng rng(3);
+  for (const double f : {1.0 - 1e-9, 1.0 + 1e-9}) {
+    for (int k = 0; k < 300; ++k) {
+      const double x = rng.unit() - 0.5, y = rng.unit() - 0.5;
+      for (const double side : {1.0, -1.0}) {
+        pts.emplace_back(x, y, 0.5 + side * f * thr);
+        expect.push_back(f < 1.0 ? 1 : 0);
+      }
+    }
+  }
+  const auto fit = fit_plane_ransac(pts, {.distance_threshold = thr, .refinements = 0});
+  REQUIRE(fit.ok());
+  REQUIRE(std::abs(fit.plane.z()) == Approx(1.0).epsilon(0).margin(1e-12));
+  REQUIRE(fit.plane.w() == Approx(0.5).epsilon(0).margin(1e-12));
+  std::vector<std::uint8_t> got(pts.size(), 0);
+  for (const auto i : fit.inliers)
+    got[i] = 1;
+  CHECK(fit.inliers.size() == 10000 + 600);
+  CHECK(got == expect);
+  CHECK(fit.skipped_nonfinite == 0);
 }
 
 TEST_CASE("fit_plane_ransac: degenerate and too few points", "[segmentation]") {
@@ -274,8 +308,8 @@ TEST_CASE("fit_plane_ransac: the threshold on a hand 20 cm in front of a wall (p
       ht::plane_part(ht::Part::wall, {0.0, 0.0, 1.0}, {0.0, 0.0, -1.0}),
       ht::sphere_part(ht::Part::hand, {0.0, 0.0, 0.82}, 0.04),
       ht::capsule_part(ht::Part::arm, {0.02, 0.04, 0.83}, {0.2, 0.3, 0.92}, 0.03)};
-  const ht::Camera cam{.width = 320, .height = 240, .fx = 287.9, .fy = 287.9, .cx = 159.5,
-                       .cy = 119.5};
+  const ht::Camera cam{
+      .width = 320, .height = 240, .fx = 287.9, .fy = 287.9, .cx = 159.5, .cy = 119.5};
   const auto scene = ht::render(parts, 3, {.depth_sigma_at_1m = 0.01}, cam);
   const auto removed_share = [&](const PlaneFit& f, ht::Part part) {
     const auto mask = handpose::index_mask(f.inliers, scene.points.size());
@@ -289,7 +323,9 @@ TEST_CASE("fit_plane_ransac: the threshold on a hand 20 cm in front of a wall (p
     REQUIRE(total > 100);
     return static_cast<double>(removed) / static_cast<double>(total);
   };
-  const auto fit = [&](double thr) { return fit_plane_ransac(scene.points, {.distance_threshold = thr}); };
+  const auto fit = [&](double thr) {
+    return fit_plane_ransac(scene.points, {.distance_threshold = thr});
+  };
   const auto f16 = fit(0.16), f10 = fit(0.10), f01 = fit(0.01);
   // 0.01: the wall's noise exceeds the threshold and much of it stays.
   CHECK(removed_share(f01, ht::Part::wall) < 0.8);
@@ -314,8 +350,7 @@ TEST_CASE("fit_plane_ransac on a VGA Kinect-like frame: the wall, to 0.15 deg", 
   CHECK(angle_deg(fit.plane.head<3>(), wall_n) < 0.15);
   std::size_t truth = 0;
   for (const auto& p : scene.points) {
-    truth += handpose::is_finite_point(p) &&
-                     std::abs(wall_n.dot(p.cast<double>()) + wall_d) <= thr
+    truth += handpose::is_finite_point(p) && std::abs(wall_n.dot(p.cast<double>()) + wall_d) <= thr
                  ? 1
                  : 0;
   }
