@@ -31,9 +31,10 @@ if(CASE STREQUAL "synthetic")
     message(FATAL_ERROR "expected 12 JSON lines, got ${n}")
   endif()
   list(GET lines 0 first)
-  foreach(key "\"frame\": 0" "\"state\": \"searching\"" "\"role\": \"object\"" "\"template\": \"ball\""
-          "\"T_camera_model\": [" "\"candidates\": [" "\"score\": " "\"probability\": " "\"timings_ms\": {\"planes\": "
-          "\"truth\": {\"gesture\": " "\"T_camera_hand\": [" "\"touching\": false")
+  foreach(key "\"frame\": 0" "\"state\": \"searching\"" "\"role\": \"object\""
+          "\"template\": \"ball\"" "\"T_camera_model\": [" "\"candidates\": [" "\"score\": "
+          "\"probability\": " "\"timings_ms\": {\"planes\": " "\"truth\": {\"gesture\": "
+          "\"T_camera_hand\": [" "\"touching\": false")
     expect_contains("${first}" "${key}")
   endforeach()
   foreach(f index.html rmse.svg probabilities.svg frame_00000.png frame_00011.png)

@@ -52,43 +52,53 @@ TEST_CASE("the NYU Kinect frame of an open hand held before the body is a palm",
   CHECK(hand->rmse < 0.008);
 }
 
+namespace {
+
+// The SR305 open-palm frames (a coded-light sensor 0.5-0.6 m from the person), each through a
+// fresh estimator: how many of the 8 give a palm, with the crop and geodesic front as set.
+int sr305_palms(double crop_extent, bool geodesic) {
+  io::DepthParams dp;
+  dp.scale = 0.000125;  // SOURCES.md: depth_mm = value x 0.125
+  dp.intrinsics = {476.007, 476.007, 313.683, 242.755};
+  int palms = 0;
+  for (const int f : {30, 50, 70, 90, 110, 130, 150, 170}) {
+    const auto cloud = io::depth_to_cloud(
+        io::read_png(ht::real_data("sr305_gestures/20210326-230536/" + std::to_string(f) + ".png")),
+        dp);
+    handpose::EstimatorParams ep;
+    ep.planes.max_planes = 0;  // no wall or table in view
+    ep.matcher.seed = 1;
+    ep.matcher.num_threads = 2;
+    ep.matcher.crop_extent = crop_extent;
+    ep.matcher.crop_geodesic = geodesic;
+    handpose::HandPoseEstimator est(paper_gestures(), ep);
+    const handpose::Track* hand = est.process(cloud.points).track("hand");
+    REQUIRE(hand != nullptr);
+    palms += hand->template_name == "palm" ? 1 : 0;
+  }
+  return palms;
+}
+
+}  // namespace
+
 TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is found in front",
           "[matching][real]") {
-  // A coded-light sensor 0.5-0.6 m from the person: in most frames the hand and the body
-  // behind it form one cluster 0.5-0.66 m wide. A cluster wider than a hand is searched on its
-  // fronts (MatcherParams::crop_extent, crop_radius, crop_geodesic): the points around its
-  // point nearest the camera, and around its geodesic extremity. As one cluster, 5 of the 8
-  // are a palm (3 before the gesture templates shared their score box,
-  // MatcherParams::shared_score_box); with the nearest point's front alone, 6 (frame 50 holds
-  // the arm out sideways, frame 170 reaches down from above: their nearest points are on the
-  // body and the arm).
-  const auto count_palms = [](double crop_extent, bool geodesic) {
-    io::DepthParams dp;
-    dp.scale = 0.000125;  // SOURCES.md: depth_mm = value x 0.125
-    dp.intrinsics = {476.007, 476.007, 313.683, 242.755};
-    int palms = 0;
-    for (const int f : {30, 50, 70, 90, 110, 130, 150, 170}) {
-      const auto cloud =
-          io::depth_to_cloud(io::read_png(ht::real_data("sr305_gestures/20210326-230536/" +
-                                                        std::to_string(f) + ".png")),
-                             dp);
-      handpose::EstimatorParams ep;
-      ep.planes.max_planes = 0;  // no wall or table in view
-      ep.matcher.seed = 1;
-      ep.matcher.num_threads = 2;
-      ep.matcher.crop_extent = crop_extent;
-      ep.matcher.crop_geodesic = geodesic;
-      handpose::HandPoseEstimator est(paper_gestures(), ep);
-      const handpose::Track* hand = est.process(cloud.points).track("hand");
-      REQUIRE(hand != nullptr);
-      palms += hand->template_name == "palm" ? 1 : 0;
-    }
-    return palms;
-  };
-  CHECK(count_palms(0.45, true) == 8);
-  CHECK(count_palms(0.45, false) <= 6);
-  CHECK(count_palms(0.0, true) <= 5);
+  // In most frames the hand and the body behind it form one cluster 0.5-0.66 m wide. A
+  // cluster wider than a hand is searched on its fronts (MatcherParams::crop_extent,
+  // crop_radius, crop_geodesic): the points around its point nearest the camera, and around
+  // its geodesic extremity. Without them, fewer: the next test.
+  CHECK(sr305_palms(0.45, true) == 8);
   handpose::EstimatorParams bad;
   bad.matcher.crop_radius = 0.0;
   CHECK_THROWS_WITH(handpose::HandPoseEstimator(paper_gestures(), bad), Contains("crop_radius"));
+}
+
+TEST_CASE("the SR305 open-palm frames: as one cluster or on the nearest front alone, fewer",
+          "[matching][real][slow]") {
+  // As one cluster, 5 of the 8 are a palm (3 before the gesture templates shared their score
+  // box, MatcherParams::shared_score_box); with the nearest point's front alone, 6 (frame 50
+  // holds the arm out sideways, frame 170 reaches down from above: their nearest points are on
+  // the body and the arm).
+  CHECK(sr305_palms(0.45, false) <= 6);
+  CHECK(sr305_palms(0.0, true) <= 5);
 }
