@@ -343,7 +343,7 @@ void plane_collect(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref,
   const std::size_t blocks = (in.n + plane_block - 1) / plane_block;
   // One worker appends to `inliers` itself (reserved, so only the pages written are ever
   // touched: a fresh page costs more than the test); several fill a vector per block. Each
-  // chunk's inliers are gathered without a branch per point, then appended at once.
+  // chunk's inliers and rest are bit masks, appended a run of consecutive points at a time.
   const bool direct = worker_count(num_threads) == 1 || blocks == 1;
   struct Part {
     std::vector<std::uint32_t> own, own_rest;
