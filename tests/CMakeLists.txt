@@ -30,6 +30,18 @@ target_compile_definitions(handpose_tests PRIVATE
 target_compile_options(handpose_tests PRIVATE ${HANDPOSE_WARNINGS})
 catch_discover_tests(handpose_tests)
 
+# Built for this machine's whole instruction set, as many users build, with a plain operator
+# new that misaligns for AVX (tests/alignment/misaligned_new.cpp): an over-aligned Eigen value
+# kept in storage from plain new faults there at once.
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-march=native HANDPOSE_HAS_MARCH_NATIVE)
+if(HANDPOSE_HAS_MARCH_NATIVE)
+  add_executable(handpose_native_alignment alignment/misaligned_new.cpp)
+  target_link_libraries(handpose_native_alignment PRIVATE handpose::handpose)
+  target_compile_options(handpose_native_alignment PRIVATE ${HANDPOSE_WARNINGS} -march=native)
+  add_test(NAME native_alignment COMMAND handpose_native_alignment)
+endif()
+
 # Every public header compiles on its own.
 file(GLOB_RECURSE public_headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/handpose/*.hpp)
 set(self_contained_srcs "")
