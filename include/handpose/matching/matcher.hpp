@@ -161,8 +161,8 @@ struct MatcherParams {
   /// each it counts the cluster points within the box, in the hand frame, that spans all the
   /// gesture templates matched across (x, the hand's width) and depth (z, the palm normal),
   /// and its own length (y, wrist to fingertips: the forearm beyond its wrist stays out).
-  /// Off, each template's own box: a fist's leaves out, uncounted, the points where a
-  /// thumbs-up's thumb would be, so the thumbs-up cannot win there by covering them.
+  /// Off, each template's own box: a narrower template leaves out, uncounted, cluster points
+  /// that a wider one has to cover, and wins on that alone.
   /// Gestures (Algorithm 2) only: in a grasping scene the object lies within that width of
   /// the hand (with it, `ball`'s object error with doubled noise went from 7.8 to 11.9 mm).
   bool shared_score_box = true;
@@ -246,9 +246,10 @@ struct FrameResult {
 /// relative lead, 1 - its score / the current's (negative while it is behind; the sum is kept
 /// at 0 or above). It takes over once the sum reaches margin x frames: at once on a clear
 /// change (the old template fits 30-40% worse on a gesture change's first frame), in `frames`
-/// frames at a lead of `margin`, and later on a small lead held over many frames (a fist and
-/// a thumbs-up at 2.5 m, where the thumb is within the depth noise), where a per-frame bound
-/// would keep whichever label came first for good; a lead that comes and goes does not.
+/// frames at a lead of `margin`, and later on a small lead held over many frames, where a
+/// per-frame bound would keep whichever label came first for good; a lead that comes and goes
+/// does not (a fist and a thumbs-up at 2.5 m, whose leads change sign from frame to frame, are
+/// not told apart: benchmarks/README.md).
 class LabelHysteresis {
  public:
   static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
