@@ -559,9 +559,9 @@ TEST_CASE("a track a full search found is searched for again on the next frames"
 TEST_CASE("the gesture templates are scored on the same points: a fist at 2.5 m is a fist",
           "[matching][slow]") {
   // At 2.5 m (seed 3) a fist and a thumbs-up fit the hand about equally, and with each
-  // template's score counting only the cluster points inside its own box (the fist's leaves
-  // out those where a thumb would be) the thumbs-up scored lower on every frame of the fist,
-  // 20-39. Scored over the gesture templates' shared width and depth, the fist wins them.
+  // template's score counting only the cluster points inside its own box the thumbs-up
+  // scored lower on every frame of the fist, 20-39. Scored over the gesture templates' shared
+  // width and depth (the same points for both), the fist wins them.
   hs::TemplateParams tp;
   tp.distance = 2.5;
   const TemplateSet set = gesture_templates(hs::make_templates(tp));
