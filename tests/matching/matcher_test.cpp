@@ -387,10 +387,10 @@ TemplateSet gesture_templates(const TemplateSet& from = all_templates()) {
 TEST_CASE("a track that slides fast is checked from its last pose (doubled noise)", "[matching]") {
   // The gestures sequence with doubled noise, from gun (frame 50) into approach_1 (60 on).
   // After the change the fit slides along the forearm and the constant-velocity start carries
-  // it further each frame (9 cm off by frame 80 here) while its score stays inside the bound;
+  // it further each frame (11 cm off by frame 80 here) while its score stays inside the bound;
   // ICP from the last pose as a second start keeps it on the hand.
   const TemplateSet set = gesture_templates();
-  const auto seq = hs::make_sequence("gestures", {.seed = 1, .noise_scale = 2.0});
+  const auto seq = hs::make_sequence("gestures", {.seed = 3, .noise_scale = 2.0});
   const auto worst_error = [&](const EstimatorParams& p) {
     HandPoseEstimator est(set, p);
     double worst = 0.0;
@@ -404,7 +404,6 @@ TEST_CASE("a track that slides fast is checked from its last pose (doubled noise
     return worst;
   };
   EstimatorParams p = gesture_params();
-  p.matcher.seed = 1;
   p.matcher.recheck = false;  // this alone
   p.matcher.confirm_searches = 0;
   p.matcher.shared_score_box = false;
@@ -556,28 +555,31 @@ TEST_CASE("a track a full search found is searched for again on the next frames"
   CHECK_THROWS_WITH(HandPoseEstimator(gesture_templates(), p), Contains("confirm_searches"));
 }
 
-TEST_CASE("the gesture templates are scored on the same points: a fist at 2.5 m is a fist",
+TEST_CASE("the gesture templates are scored on the same points: approach_2 at 2.5 m is approach_2",
           "[matching][slow]") {
-  // At 2.5 m (seed 3) a fist and a thumbs-up fit the hand about equally, and with each
-  // template's score counting only the cluster points inside its own box the thumbs-up
-  // scored lower on every frame of the fist, 20-39. Scored over the gesture templates' shared
-  // width and depth (the same points for both), the fist wins them.
+  // At 2.5 m (seed 3) with each template's score counting only the cluster points inside its
+  // own box, grasp_ball, narrower on the thumb's side (to x = 46 mm against approach_2's
+  // 61 mm), leaves the thumb's points out and scores lower than approach_2 on every frame of
+  // approach_2, 80-99. Scored over the gesture templates' shared width and depth (the same
+  // points for both), approach_2 wins them.
   hs::TemplateParams tp;
   tp.distance = 2.5;
   const TemplateSet set = gesture_templates(hs::make_templates(tp));
   const auto seq = hs::make_sequence("gestures", {.seed = 3, .hand_distance = 2.5});
-  const auto fists = [&](const EstimatorParams& p) {
+  REQUIRE(seq.frames[80].truth.gesture == "approach_2");
+  REQUIRE(seq.frames[99].truth.gesture == "approach_2");
+  const auto approach_2 = [&](const EstimatorParams& p) {
     HandPoseEstimator est(set, p);
     int n = 0;
-    for (std::size_t i = 0; i < 40; ++i) {
+    for (std::size_t i = 60; i < 100; ++i) {
       const Track* h = est.process(seq.render(i).points).track("hand");
-      if (i >= 20)
-        n += h != nullptr && h->template_name == "fist";
+      if (i >= 80)
+        n += h != nullptr && h->template_name == "approach_2";
     }
     return n;
   };
   EstimatorParams p = gesture_params();
-  CHECK(fists(p) >= 15);
+  CHECK(approach_2(p) >= 15);
   p.matcher.shared_score_box = false;
-  CHECK(fists(p) <= 5);
+  CHECK(approach_2(p) <= 5);
 }

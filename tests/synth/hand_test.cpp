@@ -126,8 +126,12 @@ TEST_CASE("the poses look like their names", "[synth]") {
   // OK and pinch: the thumb tip meets the index tip (within the two fingers' radii).
   CHECK((thumb_tip("ok") - tip("ok", 0)).norm() < 0.02);
   CHECK((thumb_tip("pinch") - tip("pinch", 0)).norm() < 0.02);
-  // Thumbs up: the thumb tip above the curled fingers.
-  CHECK(thumb_tip("thumbs_up").y() > tip("thumbs_up", 0).y() + 0.02);
+  // Thumbs up: the fist with its thumb straight and standing out from the index's side (+x)
+  // by more than 5 cm, where the fist's own thumb lies folded across the fingers.
+  CHECK(thumb_tip("thumbs_up").x() > tip("thumbs_up", 0).x() + 0.05);
+  CHECK(thumb_tip("fist").x() < tip("fist", 0).x());
+  for (std::size_t f = 0; f < 4; ++f)
+    CHECK(tip("thumbs_up", f) == tip("fist", f));
   // Approach poses close step by step.
   const auto spread = [&](const char* n) { return (thumb_tip(n) - tip(n, 1)).norm(); };
   CHECK(spread("approach_1") > spread("approach_2"));

@@ -403,7 +403,9 @@ struct NamedPose {
 
 inline const std::vector<NamedPose>& named_poses() {
   // Finger rows {MCP flexion, abduction, PIP, DIP}; thumb {CMC flex, abd, roll, MCP flex, abd,
-  // roll, IP}. Curled: the fist's finger; folded: the thumb across the curled fingers.
+  // roll, IP}. Curled: the fist's finger; folded: the thumb across the curled fingers; side:
+  // the thumb straight and swung out from the index, as a gun's hammer and a thumbs-up show it
+  // (held up, the fist's knuckle line upright, it points up, across the hand's axis).
   using F = std::array<double, 4>;
   using T = std::array<double, 7>;
   const F curled{85, 0, 100, 65};
@@ -411,7 +413,6 @@ inline const std::vector<NamedPose>& named_poses() {
   const T folded{20, 20, 60, 20, 0, 0, 80};
   const T open_thumb{-10, 15, 0, 0, 0, 0, 0};
   const T side_thumb{-20, 10, 0, 0, 0, 0, 5};
-  const T up_thumb{30, 20, 0, -10, 0, 0, 0};
   const T ring_thumb{30, 30, 20, 0, 0, 0, 10};
   static const std::vector<NamedPose> poses{
       {"palm",
@@ -435,7 +436,7 @@ inline const std::vector<NamedPose>& named_poses() {
                 {30, 55, 50, 20, 0, 0, 20})},
       {"pointing", pose_deg({straight, curled, curled, curled}, folded)},
       {"victory", pose_deg({F{0, 12, 0, 0}, F{0, -10, 0, 0}, curled, curled}, folded)},
-      {"thumbs_up", pose_deg({curled, curled, curled, curled}, up_thumb)},
+      {"thumbs_up", pose_deg({curled, curled, curled, curled}, side_thumb)},
       {"ok",
        pose_deg({F{45, 0, 60, 40}, F{0, 0, 0, 0}, F{0, -6, 0, 0}, F{0, -12, 0, 0}}, ring_thumb)},
       {"pinch", pose_deg({F{45, 0, 60, 40}, curled, curled, curled}, ring_thumb)},
