@@ -248,8 +248,7 @@ struct FrameResult {
 /// change (the old template fits 30-40% worse on a gesture change's first frame), in `frames`
 /// frames at a lead of `margin`, and later on a small lead held over many frames, where a
 /// per-frame bound would keep whichever label came first for good; a lead that comes and goes
-/// does not (a fist and a thumbs-up at 2.5 m, whose leads change sign from frame to frame, are
-/// not told apart: benchmarks/README.md).
+/// does not switch (two templates that fit the data equally well keep the current label).
 class LabelHysteresis {
  public:
   static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
