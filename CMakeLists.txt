@@ -14,7 +14,8 @@ option(HANDPOSE_BUILD_TESTS "Build the unit tests" ${PROJECT_IS_TOP_LEVEL})
 option(HANDPOSE_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
 option(HANDPOSE_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" OFF)
 option(HANDPOSE_INSTALL "Generate install rules" ${PROJECT_IS_TOP_LEVEL})
-option(HANDPOSE_BUILD_COMPARE "Build benchmarks/compare (handpose against PCL and Open3D, where found)" OFF)
+option(HANDPOSE_BUILD_COMPARE
+       "Build benchmarks/compare (handpose against PCL and Open3D, where found)" OFF)
 option(HANDPOSE_BUILD_FUZZERS "Build the libFuzzer targets of the examples' loaders (clang)" OFF)
 
 if(NOT TARGET Eigen3::Eigen)

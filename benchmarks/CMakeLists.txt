@@ -3,7 +3,8 @@ find_package(benchmark REQUIRED)
 # Shared data generators live with the tests (tests/support/clouds.hpp).
 function(handpose_benchmark name)
   add_executable(${name} ${name}.cpp)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/examples)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests
+                                             ${PROJECT_SOURCE_DIR}/examples)
   target_link_libraries(${name} PRIVATE handpose::handpose benchmark::benchmark)
   target_compile_options(${name} PRIVATE ${HANDPOSE_WARNINGS})
 endfunction()
@@ -16,14 +17,16 @@ handpose_benchmark(matching_bench)
 
 # Not a timing: the stochastic ICP success rate against the initial angle.
 add_executable(stochastic_success stochastic_success.cpp)
-target_include_directories(stochastic_success PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/examples)
+target_include_directories(stochastic_success PRIVATE ${PROJECT_SOURCE_DIR}/tests
+                                                      ${PROJECT_SOURCE_DIR}/examples)
 target_link_libraries(stochastic_success PRIVATE handpose::handpose)
 target_compile_options(stochastic_success PRIVATE ${HANDPOSE_WARNINGS})
 
 # Not timings either: time and memory against input size, and the long run (issue #7).
 foreach(tool scaling soak)
   add_executable(${tool} ${tool}.cpp)
-  target_include_directories(${tool} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/examples)
+  target_include_directories(${tool} PRIVATE ${PROJECT_SOURCE_DIR}/tests
+                                             ${PROJECT_SOURCE_DIR}/examples)
   target_link_libraries(${tool} PRIVATE handpose::handpose)
   target_compile_options(${tool} PRIVATE ${HANDPOSE_WARNINGS})
 endforeach()

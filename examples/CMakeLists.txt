@@ -54,7 +54,8 @@ if(HANDPOSE_BUILD_TESTS)
   add_test(NAME example_segment_scene
            COMMAND segment_scene ${_real}/pcl_test/milk_cartoon_all_small_clorox.pcd
                    --out ${CMAKE_CURRENT_BINARY_DIR}/milk_clusters.ply)
-  set_tests_properties(example_segment_scene PROPERTIES PASS_REGULAR_EXPRESSION "planes removed.*[0-9]+ clusters")
+  set_tests_properties(example_segment_scene PROPERTIES
+                       PASS_REGULAR_EXPRESSION "planes removed.*[0-9]+ clusters")
   add_test(NAME example_make_templates
            COMMAND make_templates ${CMAKE_CURRENT_BINARY_DIR}/templates)
   set_tests_properties(example_make_templates PROPERTIES PASS_REGULAR_EXPRESSION "hand_bottle")

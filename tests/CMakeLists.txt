@@ -23,7 +23,8 @@ add_executable(handpose_tests
   matching/matcher_test.cpp
   matching/real_data_test.cpp
   io/io_test.cpp)
-target_include_directories(handpose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/examples)
+target_include_directories(handpose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                                                  ${PROJECT_SOURCE_DIR}/examples)
 target_link_libraries(handpose_tests PRIVATE handpose::handpose Catch2::Catch2WithMain)
 target_compile_definitions(handpose_tests PRIVATE
   HANDPOSE_REAL_DATA_DIR="${HANDPOSE_REAL_DATA_DIR}")
