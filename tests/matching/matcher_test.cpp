@@ -558,10 +558,10 @@ TEST_CASE("a track a full search found is searched for again on the next frames"
 TEST_CASE("the gesture templates are scored on the same points: approach_2 at 2.5 m is approach_2",
           "[matching][slow]") {
   // At 2.5 m (seed 3) with each template's score counting only the cluster points inside its
-  // own box, grasp_ball, narrower on the thumb's side (to x = 46 mm against approach_2's
-  // 61 mm), leaves the thumb's points out and scores lower than approach_2 on every frame of
-  // approach_2, 80-99. Scored over the gesture templates' shared width and depth (the same
-  // points for both), approach_2 wins them.
+  // own box, grasp_ball, whose box is narrower on the thumb's side (to x = 46 mm against
+  // approach_2's 61 mm), leaves the cluster's points there uncounted and takes the label on
+  // every frame of approach_2, 80-99. Scored over the gesture templates' shared width and
+  // depth (the same points for both), approach_2 keeps them.
   hs::TemplateParams tp;
   tp.distance = 2.5;
   const TemplateSet set = gesture_templates(hs::make_templates(tp));
