@@ -558,10 +558,10 @@ TEST_CASE("a track a full search found is searched for again on the next frames"
 TEST_CASE("the gesture templates are scored on the same points: approach_2 at 2.5 m is approach_2",
           "[matching][slow]") {
   // At 2.5 m (seed 3) with each template's score counting only the cluster points inside its
-  // own box, grasp_ball, whose box is narrower on the thumb's side (to x = 46 mm against
-  // approach_2's 61 mm), leaves the cluster's points there uncounted and takes the label on
-  // every frame of approach_2, 80-99. Scored over the gesture templates' shared width and
-  // depth (the same points for both), approach_2 keeps them.
+  // own box, the fist, whose box is the narrowest on the thumb's side (to x = 45 mm against
+  // approach_2's 61 mm), leaves the cluster's points there uncounted and takes the label from
+  // frame 62 on, through approach_1 and every frame of approach_2, 80-99. Scored over the
+  // gesture templates' shared width and depth (the same points for all), approach_2 has them.
   hs::TemplateParams tp;
   tp.distance = 2.5;
   const TemplateSet set = gesture_templates(hs::make_templates(tp));
