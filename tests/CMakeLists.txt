@@ -22,14 +22,23 @@ add_executable(handpose_tests
   synth/templates_test.cpp
   matching/matcher_test.cpp
   matching/real_data_test.cpp
+  golden/golden_trace_test.cpp
   io/io_test.cpp)
 target_include_directories(handpose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                                   ${PROJECT_SOURCE_DIR}/examples)
 target_link_libraries(handpose_tests PRIVATE handpose::handpose Catch2::Catch2WithMain)
 target_compile_definitions(handpose_tests PRIVATE
-  HANDPOSE_REAL_DATA_DIR="${HANDPOSE_REAL_DATA_DIR}")
+  HANDPOSE_REAL_DATA_DIR="${HANDPOSE_REAL_DATA_DIR}"
+  HANDPOSE_GOLDEN_TRACE="${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_trace.txt")
 target_compile_options(handpose_tests PRIVATE ${HANDPOSE_WARNINGS})
 catch_discover_tests(handpose_tests)
+
+# Writes the golden trace the tests compare against (tests/golden/record_golden.cpp).
+add_executable(handpose_golden_record golden/record_golden.cpp)
+target_include_directories(handpose_golden_record PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                                                          ${PROJECT_SOURCE_DIR}/examples)
+target_link_libraries(handpose_golden_record PRIVATE handpose::handpose)
+target_compile_options(handpose_golden_record PRIVATE ${HANDPOSE_WARNINGS})
 
 # Built for this machine's whole instruction set, as many users build, with a plain operator
 # new that misaligns for AVX (tests/alignment/misaligned_new.cpp): an over-aligned Eigen value
