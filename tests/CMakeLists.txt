@@ -22,6 +22,7 @@ add_executable(handpose_tests
   synth/templates_test.cpp
   matching/matcher_test.cpp
   matching/real_data_test.cpp
+  matching/parts_test.cpp
   golden/golden_trace_test.cpp
   io/io_test.cpp)
 target_include_directories(handpose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}

@@ -1,0 +1,220 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+#pragma once
+// One tracked thing from frame to frame: associate it with a cluster, track it by ICP, test
+// it for loss, re-initialise it; or find it by a full search.
+
+#include <algorithm>
+#include <optional>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <handpose/matching/clusters.hpp>
+#include <handpose/matching/label_hysteresis.hpp>
+#include <handpose/matching/result.hpp>
+#include <handpose/matching/search.hpp>
+#include <handpose/matching/track.hpp>
+
+namespace handpose {
+
+/// How a track is followed (Follower).
+struct FollowParams {
+  bool predict = true;  ///< constant velocity on SE(3) before ICP
+  /// [m] a prediction that moves a track farther than this in one frame is checked against
+  /// ICP from the track's last pose (a sliding fit accelerates itself); infinity = never.
+  double second_start_step = 0.02;
+  /// A track a full search found is searched for again on each of this many frames after
+  /// (each frame draws other restarts), and the better fit kept. 0 = never.
+  int confirm_searches = 2;
+  /// On a loss, first a stochastic search around the last good pose (then the full search).
+  bool local_reinit = true;
+  int coast_frames = 3;  ///< frames a track with no cluster coasts on its prediction
+  /// [m] a track none of whose clusters holds its template takes the nearest cluster within
+  /// this (plus its farthest move since it was seen)
+  double association_reach = 0.15;
+  /// Hysteresis on the label (LabelHysteresis, with switch_margin and switch_frames).
+  bool smooth = true;
+  double switch_margin = 0.08;  ///< a challenger's summed relative lead to switch, per frame
+  int switch_frames = 2;        ///< ... over this many frames
+};
+
+/// The track of `role` that reports template `pick` of the candidates `cs` on cluster id
+/// `cluster_id`.
+[[nodiscard]] inline Track make_track(const char* role, const CandidateSet& cs, std::size_t pick,
+                                      int cluster_id) {
+  const Candidate& c = cs.fits[pick];
+  Track t;
+  t.role = role;
+  t.template_name = c.template_name;
+  t.T_camera_model = c.T_camera_model;
+  t.rmse = c.rmse;
+  t.score = c.score;
+  t.fitness = c.fitness;
+  t.candidates = cs.fits;
+  t.cluster = cluster_id;
+  return t;
+}
+
+/// Follows one tracked thing through the frame whose clusters and searches it is given.
+class Follower {
+ public:
+  Follower(const FollowParams& follow, const RecheckParams& recheck, FrameClusters& clusters,
+           const Searcher& search, const LossTest& loss, std::vector<double>& scratch)
+      : p_(follow), recheck_(recheck), clusters_(clusters), search_(search), loss_(loss),
+        scores_(scratch) {}
+
+  /// Tracks (or finds) the thing of memory m with the templates `tpls` (indices into the
+  /// set), appends its track as `role` to `out`, and returns the state reached. `avoid`: a
+  /// cluster index not to use (-1: none).
+  TrackState follow(TrackMemory& m, std::span<const std::size_t> tpls, const char* role,
+                    FrameResult& out, int avoid = -1) {
+    if (m.active) {
+      if (const auto state = step(m, tpls, role, out, avoid))
+        return *state;
+      m = {};  // fall back to the full search
+    }
+    return start(m, tpls, role, out, avoid);
+  }
+
+ private:
+  // A running track's frame; nullopt: it is lost for good.
+  std::optional<TrackState> step(TrackMemory& m, std::span<const std::size_t> tpls,
+                                 const char* role, FrameResult& out, int avoid) {
+    const Eigen::Isometry3d pred = m.predicted(p_.predict);
+    const int k = associate(m, pred, avoid);
+    if (k < 0) {
+      ++m.missing;
+      return m.missing <= p_.coast_frames ? std::optional(TrackState::lost) : std::nullopt;
+    }
+    CandidateSet cs = track_from(m, pred, tpls, k);
+    if (loss_.believable(cs.best_fit(), m, pred)) {
+      keep_healthy(m, tpls, k, cs, role, out);
+      return TrackState::tracking;
+    }
+    // Lost: re-initialise around the last good pose, on the same cluster.
+    if (p_.local_reinit) {
+      CandidateSet ls = search_.search_all_around(tpls, k, m.T);
+      if (loss_.believable(ls.best_fit())) {
+        m.remember(tpls[ls.best], ls.best_fit().T_camera_model, false);
+        report(ls, ls.best, k, role, out);
+        return TrackState::searching;
+      }
+    }
+    return std::nullopt;
+  }
+
+  // The cluster that holds the track's template at its prediction, else the nearest.
+  [[nodiscard]] int associate(const TrackMemory& m, const Eigen::Isometry3d& pred,
+                              int avoid) const {
+    const PreparedTemplate& pt = search_.scorer()[m.tpl];
+    const int k = clusters_.holding(pt.cloud, pred, avoid);
+    if (k >= 0)
+      return k;
+    const LossParams& lp = loss_.params();
+    const double reach = p_.association_reach + lp.max_speed * lp.frame_interval * (m.missing + 1);
+    return clusters_.nearest(pred * pt.centroid, reach, avoid);
+  }
+
+  // ICP of every template from the prediction; a fit that slides (along a forearm, say) gains
+  // speed, which a constant-velocity start carries on, so a fast prediction also starts from
+  // the last pose, and the better fit wins.
+  [[nodiscard]] CandidateSet track_from(const TrackMemory& m, const Eigen::Isometry3d& pred,
+                                        std::span<const std::size_t> tpls, int k) const {
+    CandidateSet cs = search_.track_all(tpls, k, pred);
+    if ((pred.translation() - m.T.translation()).norm() > p_.second_start_step)
+      cs.keep_better(search_.track_all(tpls, k, m.T));
+    return cs;
+  }
+
+  // A believable track's frame: confirmed by another full search while it is young,
+  // rechecked when it fits worse than it did, and its label smoothed.
+  void keep_healthy(TrackMemory& m, std::span<const std::size_t> tpls, int k, CandidateSet& cs,
+                    const char* role, FrameResult& out) {
+    if (m.confirm > 0) {
+      const int left = --m.confirm;
+      CandidateSet fs = search_.search_all(tpls, k);
+      if (fs.best_fit().score < cs.best_fit().score) {
+        m.remember(tpls[fs.best], fs.best_fit().T_camera_model, false);
+        m.confirm = left;
+        report(fs, fs.best, k, role, out);
+        return;
+      }
+    }
+    if (recheck(recheck_, m, tpls, k, search_, cs)) {
+      report(cs, cs.best, k, role, out);
+      return;
+    }
+    // The pose is the best fit's (all templates share the model frame); the label is smoothed.
+    const std::size_t pick = smoothed(m, cs, tpls);
+    m.remember(tpls[pick], cs.best_fit().T_camera_model, true);
+    report(cs, pick, k, role, out);
+    out.tracks.back().T_camera_model = cs.best_fit().T_camera_model;
+  }
+
+  // A new track by the full search on the cluster a hand search starts on; a front of a wider
+  // cluster: its other fronts are searched too, and the better fit kept.
+  TrackState start(TrackMemory& m, std::span<const std::size_t> tpls, const char* role,
+                   FrameResult& out, int avoid) {
+    clusters_.add_geodesic_fronts();
+    int k = clusters_.search_start(avoid);
+    if (k < 0)
+      return TrackState::empty;
+    CandidateSet cs = search_.search_all(tpls, k);
+    const ClusterCloud& first = clusters_.at(k);
+    for (std::size_t j = 0; j < clusters_.size() && first.front; ++j) {
+      const ClusterCloud& c = clusters_[j];
+      if (&c == &first || static_cast<int>(j) == avoid || !c.front || c.id != first.id)
+        continue;
+      if (cs.keep_better(search_.search_all(tpls, static_cast<int>(j))))
+        k = static_cast<int>(j);
+    }
+    if (!loss_.believable(cs.best_fit()) && loss_.params().detect_loss) {
+      report(cs, cs.best, k, role, out);
+      return TrackState::lost;
+    }
+    m.remember(tpls[cs.best], cs.best_fit().T_camera_model, false);
+    m.confirm = p_.confirm_searches;
+    report(cs, cs.best, k, role, out);
+    return TrackState::searching;
+  }
+
+  // The label to report (LabelHysteresis): a position in `tpls`.
+  [[nodiscard]] std::size_t smoothed(TrackMemory& m, const CandidateSet& cs,
+                                     std::span<const std::size_t> tpls) {
+    if (!p_.smooth || !m.active)
+      return cs.best;
+    const auto cur = std::find(tpls.begin(), tpls.end(), m.tpl);
+    scores_.clear();
+    for (const auto& c : cs.fits)
+      scores_.push_back(c.score);
+    return m.label.update(static_cast<std::size_t>(cur - tpls.begin()), scores_, p_.switch_margin,
+                          p_.switch_frames);
+  }
+
+  void report(const CandidateSet& cs, std::size_t pick, int k, const char* role,
+              FrameResult& out) const {
+    out.tracks.push_back(make_track(role, cs, pick, clusters_.at(k).id));
+  }
+
+  const FollowParams& p_;
+  const RecheckParams& recheck_;
+  FrameClusters& clusters_;
+  const Searcher& search_;
+  const LossTest& loss_;
+  std::vector<double>& scores_;
+};
+
+/// What a frame's trackers work with: the set, the frame's clusters, its searches, the loss
+/// test and the follower over them.
+struct MatchFrame {
+  const TemplateSet& set;
+  FrameClusters& clusters;
+  const Searcher& search;
+  const LossTest& loss;
+  Follower& follower;
+  bool predict;  ///< FollowParams::predict
+};
+
+}  // namespace handpose

@@ -1,0 +1,162 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+#pragma once
+// The search policy: templates registered onto a cluster by tracking ICP or by the stochastic
+// search, as a CandidateSet.
+
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <handpose/core/random.hpp>
+#include <handpose/matching/clusters.hpp>
+#include <handpose/matching/result.hpp>
+#include <handpose/matching/scorer.hpp>
+#include <handpose/registration/icp.hpp>
+#include <handpose/registration/stochastic_icp.hpp>
+
+namespace handpose {
+
+/// The candidates of one set of templates on one cluster, and the best of them.
+struct CandidateSet {
+  std::vector<Candidate> fits;  ///< one per template, in the order they were run
+  std::size_t best = 0;         ///< the position of the lowest score (the first of equals)
+
+  CandidateSet() = default;
+  /// Takes the fits, sets their probabilities and finds the best.
+  explicit CandidateSet(std::vector<Candidate> cs) : fits(std::move(cs)) { update(); }
+
+  [[nodiscard]] bool empty() const noexcept { return fits.empty(); }
+  /// The best fit; at least one fit.
+  [[nodiscard]] const Candidate& best_fit() const { return fits[best]; }
+
+  /// Takes `other` when its best fit scores lower than this one's; returns whether it did.
+  bool keep_better(CandidateSet&& other) {
+    if (!(other.best_fit().score < best_fit().score))
+      return false;
+    *this = std::move(other);
+    return true;
+  }
+
+  /// Probabilities p_i = (1/score_i) / sum_j (1/score_j) (a failed fit counts at 1e9 m) and
+  /// the best, after the fits changed.
+  void update() {
+    std::vector<double> s;
+    s.reserve(fits.size());
+    for (const auto& c : fits)
+      s.push_back(std::isfinite(c.score) ? c.score : failed_score);
+    const auto p = model_probabilities(s);
+    best = 0;
+    for (std::size_t i = 0; i < fits.size(); ++i) {
+      fits[i].probability = p[i];
+      if (fits[i].score < fits[best].score)
+        best = i;
+    }
+  }
+
+  /// [m] the score a failed fit counts at in the probabilities
+  static constexpr double failed_score = 1e9;
+};
+
+/// The search policy's parameters.
+struct SearchParams {
+  StochasticIcpParams search{};  ///< the initialising search (paper: 50 x 10 + 30)
+  /// The tracking ICP of a template from a pose.
+  IcpParams track{.max_iterations = 30, .tolerance = 1e-4, .max_correspondence_distance = 0.05};
+  /// A search around a known pose (a lost track's last good one) turns the template by at
+  /// most this [rad] ...
+  double around_rotation = 30.0 * std::numbers::pi / 180.0;
+  /// [m] ... and moves it by at most this standard deviation (or the search's, if smaller).
+  double around_translation_sigma = 0.03;
+  /// Every search's fit is also polished by `track` from where it ended, the better kept.
+  bool polish = false;
+  std::uint64_t seed = 0;  ///< every search's seed derives from it, the frame and the template
+  int num_threads = 1;     ///< stochastic restarts in parallel; 0 = all cores
+};
+
+/// Registers templates onto the clusters of one frame (the frame's number salts the seeds).
+class Searcher {
+ public:
+  Searcher(const SearchParams& params, const TemplateScorer& scorer, const FrameClusters& clusters,
+           int frame)
+      : p_(params), scorer_(scorer), clusters_(clusters), frame_(frame) {}
+
+  /// Template tpl on cluster k by tracking ICP from `from`.
+  [[nodiscard]] Candidate track(std::size_t tpl, int k, const Eigen::Isometry3d& from) const {
+    IcpParams ip = p_.track;
+    ip.num_threads = 1;
+    const ClusterCloud& cc = clusters_.at(k);
+    return scorer_.judge(tpl, cc, cc.icp_engine().run(scorer_[tpl].model, from, ip,
+                                                      detail::icp_scratch().ws));
+  }
+  /// Template tpl on cluster k by the full stochastic search.
+  [[nodiscard]] Candidate search(std::size_t tpl, int k) const {
+    StochasticIcpParams sp = search_params(tpl, 0);
+    return polished(tpl, k, stochastic_icp(scorer_[tpl].cloud, *clusters_.at(k).tree, sp));
+  }
+  /// Template tpl on cluster k by a stochastic search around `prior`.
+  [[nodiscard]] Candidate search_around(std::size_t tpl, int k,
+                                        const Eigen::Isometry3d& prior) const {
+    StochasticIcpParams sp = search_params(tpl, 1);
+    sp.max_rotation = p_.around_rotation;
+    sp.translation_sigma = std::min(sp.translation_sigma, p_.around_translation_sigma);
+    return polished(tpl, k, stochastic_icp(scorer_[tpl].cloud, *clusters_.at(k).tree, sp, prior));
+  }
+
+  /// `track` of every template of `tpls`.
+  [[nodiscard]] CandidateSet track_all(std::span<const std::size_t> tpls, int k,
+                                       const Eigen::Isometry3d& from) const {
+    return each(tpls, [&](std::size_t t) { return track(t, k, from); });
+  }
+  /// `search` of every template of `tpls`.
+  [[nodiscard]] CandidateSet search_all(std::span<const std::size_t> tpls, int k) const {
+    return each(tpls, [&](std::size_t t) { return search(t, k); });
+  }
+  /// `search_around` of every template of `tpls`.
+  [[nodiscard]] CandidateSet search_all_around(std::span<const std::size_t> tpls, int k,
+                                               const Eigen::Isometry3d& prior) const {
+    return each(tpls, [&](std::size_t t) { return search_around(t, k, prior); });
+  }
+
+  [[nodiscard]] const TemplateScorer& scorer() const noexcept { return scorer_; }
+  [[nodiscard]] const FrameClusters& clusters() const noexcept { return clusters_; }
+
+ private:
+  [[nodiscard]] StochasticIcpParams search_params(std::size_t tpl, std::uint64_t salt) const {
+    StochasticIcpParams sp = p_.search;
+    sp.seed = splitmix64(p_.seed ^ splitmix64(static_cast<std::uint64_t>(frame_) * 1000003u +
+                                              tpl * 7919u + salt));
+    sp.num_threads = p_.num_threads;
+    return sp;
+  }
+
+  [[nodiscard]] Candidate polished(std::size_t tpl, int k, const IcpResult& r) const {
+    Candidate c = scorer_.judge(tpl, clusters_.at(k), r);
+    if (p_.polish && std::isfinite(c.score)) {
+      Candidate p = track(tpl, k, c.T_camera_model);
+      if (p.score < c.score)
+        c = std::move(p);
+    }
+    return c;
+  }
+
+  template <class Fit>
+  [[nodiscard]] static CandidateSet each(std::span<const std::size_t> tpls, Fit&& fit) {
+    std::vector<Candidate> cs;
+    cs.reserve(tpls.size());
+    for (const std::size_t t : tpls)
+      cs.push_back(fit(t));
+    return CandidateSet(std::move(cs));
+  }
+
+  const SearchParams& p_;
+  const TemplateScorer& scorer_;
+  const FrameClusters& clusters_;
+  int frame_;
+};
+
+}  // namespace handpose

@@ -1,0 +1,254 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+// The parts of matching/ on hand-made clusters, templates and candidates.
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <handpose/matching.hpp>
+#include <support/catch.hpp>
+
+using namespace handpose;
+
+namespace {
+
+// A grid of nx x ny points, `step` apart, in the plane z = z0, its corner at (x0, y0).
+std::vector<Eigen::Vector3f> patch(float x0, float y0, float z0, int nx, int ny,
+                                   float step = 0.005f) {
+  std::vector<Eigen::Vector3f> out;
+  for (int i = 0; i < nx; ++i) {
+    for (int j = 0; j < ny; ++j)
+      out.emplace_back(x0 + step * static_cast<float>(i), y0 + step * static_cast<float>(j), z0);
+  }
+  return out;
+}
+
+// The clouds one after another, with their labels as a Clustering (label i for cloud i).
+struct LabelledFrame {
+  std::vector<Eigen::Vector3f> points;
+  Clustering clustering;
+};
+
+LabelledFrame label(const std::vector<std::vector<Eigen::Vector3f>>& clouds) {
+  LabelledFrame f;
+  for (std::size_t l = 0; l < clouds.size(); ++l) {
+    for (const auto& q : clouds[l]) {
+      f.points.push_back(q);
+      f.clustering.labels.push_back(static_cast<std::int32_t>(l));
+    }
+    f.clustering.sizes.push_back(clouds[l].size());
+  }
+  f.clustering.cluster_count = static_cast<int>(clouds.size());
+  return f;
+}
+
+Template flat_template(const char* name, int nx, int ny) {
+  Template t;
+  t.name = name;
+  t.kind = TemplateKind::gesture;
+  t.cloud = patch(0.0f, 0.0f, 0.0f, nx, ny);
+  return t;
+}
+
+Candidate fit(const char* name, double score, double z = 1.8, double fitness = 1.0) {
+  Candidate c;
+  c.template_name = name;
+  c.score = score;
+  c.rmse = score;
+  c.fitness = fitness;
+  c.T_camera_model.translation() = Eigen::Vector3d(0.0, 0.0, z);
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("FrameClusters: small and wide clusters are left out; the nearest large one starts",
+          "[matching][parts]") {
+  // 0: a hand-sized patch at 1.5 m; 1: a larger one at 2 m; 2: too few points; 3: a wall.
+  const auto f = label({patch(0.0f, 0.0f, 1.5f, 12, 12), patch(0.3f, 0.0f, 2.0f, 20, 20),
+                        patch(0.0f, 0.3f, 1.0f, 5, 5), patch(-1.0f, -1.0f, 2.5f, 50, 50, 0.04f)});
+  FrameClusters fc;
+  fc.gather(f.points, {}, f.clustering, false);
+  REQUIRE(fc.size() == 2);
+  CHECK(fc.cluster_count() == 2);
+  CHECK(fc[0].id == 0);
+  CHECK(fc[1].id == 1);
+  CHECK(fc[0].extent == Approx(0.055).margin(1e-6));
+  CHECK(fc[0].centroid.z() == Approx(1.5));
+  CHECK(fc.index_of(1) == 1);
+  CHECK(fc.index_of(3) == -1);
+  // 144 points against 400: above the 25% share, and nearer.
+  CHECK(fc.search_start() == 0);
+  CHECK(fc.search_start(0) == 1);
+  // With a share of 1 the largest starts.
+  FrameClusters largest({.hand_cluster_share = 1.0});
+  largest.gather(f.points, {}, f.clustering, false);
+  CHECK(largest.search_start() == 1);
+  // Nearest by centroid, within a bound.
+  CHECK(fc.nearest(Eigen::Vector3d(0.03, 0.03, 1.5), 0.1) == 0);
+  CHECK(fc.nearest(Eigen::Vector3d(0.03, 0.03, 1.5), 0.1, 0) == -1);
+  CHECK(fc.nearest(Eigen::Vector3d(0.0, 0.0, 0.5), 0.1) == -1);
+}
+
+TEST_CASE("FrameClusters: a template placed on a cluster is held by it", "[matching][parts]") {
+  const auto f = label({patch(0.0f, 0.0f, 1.5f, 12, 12), patch(0.3f, 0.0f, 1.5f, 12, 12)});
+  FrameClusters fc;
+  fc.gather(f.points, {}, f.clustering, false);
+  const auto model = patch(0.0f, 0.0f, 0.0f, 10, 10);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(0.3, 0.0, 1.5);
+  CHECK(fc.holding(model, T) == 1);
+  CHECK(fc.holding(model, T, 1) == -1);  // the other is 25 cm away
+  T.translation() = Eigen::Vector3d(0.0, 0.0, 1.8);
+  CHECK(fc.holding(model, T) == -1);  // 30 cm in front of both
+}
+
+TEST_CASE("FrameClusters: a wide cluster on a frame without background gets its front",
+          "[matching][parts]") {
+  // A 'body' 60 cm wide at 1 m, and a 'hand' patch 20 cm before its left edge.
+  auto body = patch(0.0f, 0.0f, 1.0f, 60, 60, 0.01f);
+  const auto hand = patch(0.0f, 0.0f, 0.8f, 10, 10);
+  body.insert(body.end(), hand.begin(), hand.end());
+  const auto f = label({body});
+  FrameClusters fc({.crop_geodesic = false});
+  fc.gather(f.points, {}, f.clustering, true);
+  REQUIRE(fc.size() == 2);
+  CHECK(fc.cluster_count() == 1);
+  CHECK(fc[1].front);
+  CHECK(fc[1].id == 0);
+  // The front holds the hand and what of the body lies within 15 cm of its nearest point.
+  CHECK(fc[1].points.size() < fc[0].points.size() / 4);
+  CHECK(fc.search_start() == 1);  // the wide cluster itself is no hand
+  // Without the crop, the body is a cluster like any other.
+  fc.gather(f.points, {}, f.clustering, false);
+  CHECK(fc.size() == 1);
+  CHECK(fc.search_start() == 0);
+}
+
+TEST_CASE("TemplateScorer: a template on its own points scores 0; the box leaves out the rest",
+          "[matching][parts]") {
+  TemplateSet set;
+  set.add(flat_template("small", 8, 8));
+  set.add(flat_template("wide", 16, 8));
+  TemplateScorer scorer(set, {.model_points = 0});
+  CHECK(scorer[0].cloud.size() == 64);
+  CHECK(scorer[0].reach == Approx(std::sqrt(2.0) * 0.0175).epsilon(1e-5));
+  // A cluster of the wide patch: the small template covers only half of it.
+  const auto f = label({patch(0.0f, 0.0f, 1.0f, 16, 8)});
+  FrameClusters fc;
+  fc.gather(f.points, {}, f.clustering, false);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation().z() = 1.0;
+  IcpResult r;
+  r.status = Status::ok;
+  r.T_target_source = T;
+  r.rmse = 0.0;
+  r.fitness = 1.0;
+  CHECK(scorer.judge(1, fc[0], r).score == Approx(0.0).margin(1e-6));
+  const double small_open = scorer.judge(0, fc[0], r).score;
+  // Boxed, the small template's far side lies beyond its box and its margin: only the
+  // columns within 1 cm of it count against it.
+  const double boxed = scorer.uncovered_ms(0, fc[0], T, true);
+  const double whole = scorer.uncovered_ms(0, fc[0], T, false);
+  CHECK(boxed > 0.0);
+  CHECK(boxed < whole);
+  CHECK(small_open == Approx(std::sqrt(boxed / 2.0)));
+  // Sharing the boxes across x gives the small one the wide one's width: it pays for all.
+  const std::size_t both[] = {0, 1};
+  scorer.share_box(both);
+  CHECK(scorer[0].box.max().x() == Approx(scorer[1].box.max().x()));
+  CHECK(scorer[0].box.max().y() == Approx(0.035));
+  CHECK(scorer.uncovered_ms(0, fc[0], T, true) == Approx(whole));
+  // The paper's score is the RMSE alone.
+  const TemplateScorer paper(set, {.score = MatchScore::rmse, .model_points = 0});
+  r.rmse = 0.004;
+  CHECK(paper.judge(0, fc[0], r).score == 0.004);
+  // A failed registration scores infinity.
+  r.status = Status::too_few_points;
+  CHECK(std::isinf(scorer.judge(0, fc[0], r).score));
+}
+
+TEST_CASE("CandidateSet: the best, the probabilities, and keep_better", "[matching][parts]") {
+  CandidateSet cs({fit("a", 0.004), fit("b", 0.002), fit("c", 0.002),
+                   fit("d", std::numeric_limits<double>::infinity())});
+  CHECK(cs.best == 1);  // the first of equals
+  CHECK(cs.best_fit().template_name == "b");
+  double sum = 0.0;
+  for (const auto& c : cs.fits)
+    sum += c.probability;
+  CHECK(sum == Approx(1.0));
+  CHECK(cs.fits[0].probability == Approx(cs.fits[1].probability / 2.0));
+  CHECK(cs.fits[3].probability < 1e-6);
+  CHECK_FALSE(cs.keep_better(CandidateSet({fit("e", 0.002)})));  // equal: kept
+  CHECK(cs.best_fit().template_name == "b");
+  CHECK(cs.keep_better(CandidateSet({fit("f", 0.003), fit("g", 0.001)})));
+  CHECK(cs.fits.size() == 2);
+  CHECK(cs.best_fit().template_name == "g");
+}
+
+TEST_CASE("TrackMemory: constant velocity over the frames, and a restart forgets it",
+          "[matching][parts]") {
+  TrackMemory m;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  m.remember(2, T, true);  // a first pose: no velocity yet
+  CHECK(m.active);
+  CHECK(m.tpl == 2);
+  CHECK_FALSE(m.has_velocity);
+  CHECK(m.predicted(true).isApprox(T));
+  T.translation() = Eigen::Vector3d(0.01, 0.0, 0.0);
+  m.remember(2, T, true);
+  REQUIRE(m.has_velocity);
+  CHECK(m.predicted(true).translation().x() == Approx(0.02));
+  CHECK(m.predicted(false).translation().x() == Approx(0.01));
+  m.missing = 2;  // two frames unseen: three steps ahead
+  CHECK(m.predicted(true).translation().x() == Approx(0.04));
+  m.level = 0.005;
+  m.worse = 2;
+  m.restart_keeping_level(1, T);
+  CHECK_FALSE(m.has_velocity);
+  CHECK(m.missing == 0);
+  CHECK(m.level == 0.005);
+  CHECK(m.worse == 2);
+  m.remember(1, T, false);
+  CHECK(m.level == 0.0);
+  CHECK(m.worse == 0);
+}
+
+TEST_CASE("LossTest: the bound follows the depth noise for gestures, and motion is bounded",
+          "[matching][parts]") {
+  TemplateSet set;
+  set.add(flat_template("palm", 4, 4));
+  Template ball = flat_template("ball", 4, 4);
+  ball.kind = TemplateKind::object;
+  set.add(ball);
+  const LossParams p;  // 15 mm at 1.8 m
+  const LossTest loss(p, set);
+  CHECK(loss.believable(fit("palm", 0.014)));
+  CHECK_FALSE(loss.believable(fit("palm", 0.016)));
+  // At 1.2 m the noise is (1.2 / 1.8)^2 of it: so is the bound (6.7 mm) ...
+  CHECK(loss.believable(fit("palm", 0.0065, 1.2)));
+  CHECK_FALSE(loss.believable(fit("palm", 0.0068, 1.2)));
+  // ... but never below 0.3 of it (4.5 mm) ...
+  CHECK(loss.believable(fit("palm", 0.0044, 0.5)));
+  CHECK_FALSE(loss.believable(fit("palm", 0.0046, 0.5)));
+  // ... and an object's bound only grows.
+  CHECK(loss.believable(fit("ball", 0.014, 0.9)));
+  CHECK(loss.believable(fit("palm", 0.03, 3.0)));  // (3/1.8)^2 x 15 mm = 42 mm
+  CHECK_FALSE(loss.believable(fit("palm", 0.004, 1.8, 0.4)));  // too few matched points
+  CHECK_FALSE(loss.believable(fit("palm", std::numeric_limits<double>::infinity())));
+  // 4 m/s at 30 Hz: 13 cm a frame, more for each frame unseen.
+  TrackMemory m;
+  m.remember(0, Eigen::Isometry3d::Identity(), false);
+  Eigen::Isometry3d pred = Eigen::Isometry3d::Identity();
+  pred.translation().z() = 1.8 - 0.12;
+  CHECK(loss.believable(fit("palm", 0.005), m, pred));
+  pred.translation().z() = 1.8 - 0.14;
+  CHECK_FALSE(loss.believable(fit("palm", 0.005), m, pred));
+  m.missing = 1;
+  CHECK(loss.believable(fit("palm", 0.005), m, pred));
+  // Switched off, any finite fit is believable.
+  const LossParams off{.detect_loss = false};
+  const LossTest none(off, set);
+  CHECK(none.believable(fit("palm", 1.0), m, Eigen::Isometry3d::Identity()));
+  CHECK_FALSE(none.believable(fit("palm", std::numeric_limits<double>::infinity())));
+}
