@@ -49,7 +49,7 @@ void BM_ProcessTrackingFrame(benchmark::State& state) {
   const auto& d = data();
   const auto p = params(static_cast<int>(state.range(0)));
   handpose::HandPoseEstimator est(d.templates, p);
-  const auto warm = static_cast<std::size_t>(1 + p.matcher.confirm_searches);
+  const auto warm = static_cast<std::size_t>(1 + p.matcher.follow.confirm_searches);
   for (std::size_t k = 0; k < warm; ++k)
     (void)est.process(d.frames[k]);
   std::size_t i = warm;

@@ -100,7 +100,7 @@ Report run(const std::string& name, const Options& o, const handpose::TemplateSe
   r.sequence = name;
   for (std::size_t i = 0; i < seq.size(); ++i) {
     const auto frame = seq.render(i);
-    const auto& res = est.process(frame.points);
+    const auto& res = est.process(frame.points, seq.frames[i].time);
     if (i == 0) {
       r.first_ms = res.timings_ms.total;
     } else {

@@ -217,6 +217,7 @@ struct Input {
   std::vector<Eigen::Vector3f> points;  // [m] camera frame, NaN where no depth
   std::optional<hs::FrameTruth> truth;
   std::string label;  // file name, or empty
+  std::optional<double> stamp_s;  // [s] the sensor's time stamp, where the source has one
 };
 
 class Source {
@@ -243,6 +244,7 @@ class SyntheticSource : public Source {
     in.points = seq_.render(i_).points;
     in.truth = seq_.frames[i_].truth;
     in.label.clear();
+    in.stamp_s = seq_.frames[i_].time;
     ++i_;
     return true;
   }
@@ -289,6 +291,7 @@ class FileSource : public Source {
       return false;
     const std::string& f = files_[i_++];
     in.truth.reset();
+    in.stamp_s.reset();  // files carry no clock
     in.label = fs::path(f).filename().string();
     try {
       if (kind_ == "ply") {
@@ -423,6 +426,7 @@ class OpenNiSource : public Source {
     }
     in.truth.reset();
     in.label.clear();
+    in.stamp_s = static_cast<double>(f.getTimestamp()) * 1e-6;  // OpenNI2: microseconds
     return true;
   }
   [[nodiscard]] std::string describe() const override { return name_; }
@@ -518,6 +522,8 @@ std::string json_frame(long frame, const handpose::FrameResult& r, const Input& 
       "{\"frame\": " + std::to_string(frame) + ", \"state\": " + json_string(state_name(r.state));
   if (!in.label.empty())
     s += ", \"source\": " + json_string(in.label);
+  if (in.stamp_s)
+    s += ", \"stamp_s\": " + json_number(*in.stamp_s);
   s += ", \"clusters\": " + std::to_string(r.cluster_count) + ", \"tracks\": [";
   for (std::size_t k = 0; k < r.tracks.size(); ++k) {
     const auto& t = r.tracks[k];
@@ -674,7 +680,9 @@ int main(int argc, char** argv) {
   Input in;
   const auto start = std::chrono::steady_clock::now();
   while (!g_stop && (o.max_frames < 0 || frame < o.max_frames) && src->next(in)) {
-    const handpose::FrameResult& r = est->process(in.points);
+    // A source without time stamps (files) is taken as frames 1/30 s apart.
+    const handpose::FrameResult& r =
+        in.stamp_s ? est->process(in.points, *in.stamp_s) : est->process(in.points);
     const auto& tm = r.timings_ms;
     if (frame == 0)
       first_ms = tm.total;

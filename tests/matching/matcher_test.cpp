@@ -224,8 +224,8 @@ TEST_CASE("bad input: empty, all-NaN and cluster-free frames; odd template sets"
   named.matcher.gestures = {"palm", "wave"};
   CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), named), Contains("wave"));
   EstimatorParams bad = gesture_params();
-  bad.matcher.loss_score = 0.0;
-  CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), bad), Contains("loss_score"));
+  bad.matcher.loss.score = 0.0;
+  CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), bad), Contains("LossParams: score"));
   bad = gesture_params();
   bad.clusters.eps = -1.0;
   CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), bad), Contains("eps"));
@@ -254,13 +254,13 @@ TEST_CASE("a new search starts on the nearest large cluster, or on the largest w
   CHECK(translation_error(*h, spec.T_camera_hand) < 0.02);
   CHECK(h->template_name == "palm");
 
-  p.matcher.hand_cluster_share = 1.0;
+  p.matcher.clusters.hand_share = 1.0;
   HandPoseEstimator largest(only({"palm", "fist"}), p);
   const Track* b = largest.process(frame).track("hand");
   REQUIRE(b != nullptr);
   CHECK(b->T_camera_model.translation().z() > 1.2);
 
-  p.matcher.hand_cluster_share = 0.0;
+  p.matcher.clusters.hand_share = 0.0;
   CHECK_THROWS_AS(HandPoseEstimator(only({"palm"}), p), std::invalid_argument);
 }
 
@@ -357,16 +357,16 @@ TEST_CASE("a gesture track's loss bound follows the depth noise down too (a hand
     return static_cast<double>(right) / counted;
   };
   EstimatorParams p = gesture_params();
-  p.matcher.second_start_step = std::numeric_limits<double>::infinity();  // this alone
-  p.matcher.recheck = false;
-  p.matcher.confirm_searches = 0;
-  p.matcher.shared_score_box = false;
+  p.matcher.follow.second_start_step = std::numeric_limits<double>::infinity();  // this alone
+  p.matcher.recheck.enabled = false;
+  p.matcher.follow.confirm_searches = 0;
+  p.matcher.scoring.shared_box = false;
   CHECK(share_right(p) > 0.9);
   // The bound held at its 1.8 m value (loss_depth at the hand's depth): the wrong fit stays.
-  p.matcher.loss_depth = 1.2;
+  p.matcher.loss.depth = 1.2;
   CHECK(share_right(p) < 0.5);
-  p.matcher.loss_depth = 0.0;
-  CHECK_THROWS_WITH(HandPoseEstimator(set, p), Contains("loss_depth"));
+  p.matcher.loss.depth = 0.0;
+  CHECK_THROWS_WITH(HandPoseEstimator(set, p), Contains("LossParams: score and depth"));
 }
 
 namespace {
@@ -404,13 +404,13 @@ TEST_CASE("a track that slides fast is checked from its last pose (doubled noise
     return worst;
   };
   EstimatorParams p = gesture_params();
-  p.matcher.recheck = false;  // this alone
-  p.matcher.confirm_searches = 0;
-  p.matcher.shared_score_box = false;
+  p.matcher.recheck.enabled = false;  // this alone
+  p.matcher.follow.confirm_searches = 0;
+  p.matcher.scoring.shared_box = false;
   CHECK(worst_error(p) < 0.03);
-  p.matcher.second_start_step = std::numeric_limits<double>::infinity();
+  p.matcher.follow.second_start_step = std::numeric_limits<double>::infinity();
   CHECK(worst_error(p) > 0.05);
-  p.matcher.second_start_step = 0.0;
+  p.matcher.follow.second_start_step = 0.0;
   CHECK_THROWS_WITH(HandPoseEstimator(set, p), Contains("second_start_step"));
 }
 
@@ -452,10 +452,10 @@ TEST_CASE("in a grasp the hidden parts of hand and object are left out of the tr
   REQUIRE(robust.touching > 10);
   CHECK(robust.interaction >= robust.touching * 9 / 10);
   CHECK(robust.object_error[robust.object_error.size() / 2] < 0.01);
-  p.matcher.contact_track = p.matcher.track;
+  p.matcher.search.contact_track = p.matcher.search.track;
   const Outcome plain = run(p);
   CHECK(plain.interaction < plain.touching * 9 / 10);
-  p.matcher.contact_track.trim_fraction = 1.0;
+  p.matcher.search.contact_track.trim_fraction = 1.0;
   CHECK_THROWS_WITH(HandPoseEstimator(all_templates(), p), Contains("trim_fraction"));
 }
 
@@ -534,12 +534,12 @@ TEST_CASE("a track that fits worse than it did is rechecked from its last good p
   const auto seq = hs::make_sequence("gestures", {.seed = 3});
   EstimatorParams p = gesture_params();
   p.matcher.seed = 3;
-  p.matcher.confirm_searches = 0;  // this alone
+  p.matcher.follow.confirm_searches = 0;  // this alone
   CHECK(frames_on_the_hand(seq, 140, 200, p) >= 50);
-  p.matcher.recheck = false;
+  p.matcher.recheck.enabled = false;
   CHECK(frames_on_the_hand(seq, 140, 200, p) <= 30);
-  p.matcher.recheck_ratio = 0.9;
-  CHECK_THROWS_WITH(HandPoseEstimator(gesture_templates(), p), Contains("recheck_ratio"));
+  p.matcher.recheck.ratio = 0.9;
+  CHECK_THROWS_WITH(HandPoseEstimator(gesture_templates(), p), Contains("RecheckParams: ratio"));
 }
 
 TEST_CASE("a track a full search found is searched for again on the next frames", "[matching]") {
@@ -549,9 +549,9 @@ TEST_CASE("a track a full search found is searched for again on the next frames"
   EstimatorParams p = gesture_params();
   p.matcher.seed = 0;
   CHECK(frames_on_the_hand(seq, 0, 15, p) >= 10);
-  p.matcher.confirm_searches = 0;
+  p.matcher.follow.confirm_searches = 0;
   CHECK(frames_on_the_hand(seq, 0, 15, p) <= 3);
-  p.matcher.confirm_searches = -1;
+  p.matcher.follow.confirm_searches = -1;
   CHECK_THROWS_WITH(HandPoseEstimator(gesture_templates(), p), Contains("confirm_searches"));
 }
 
@@ -580,6 +580,30 @@ TEST_CASE("the gesture templates are scored on the same points: approach_2 at 2.
   };
   EstimatorParams p = gesture_params();
   CHECK(approach_2(p) >= 15);
-  p.matcher.shared_score_box = false;
+  p.matcher.scoring.shared_box = false;
   CHECK(approach_2(p) <= 5);
+}
+
+TEST_CASE("process(cloud, stamp): the 30 Hz stamps give what frames without a stamp give; a "
+          "stamp that is not finite is refused and changes nothing",
+          "[matching]") {
+  const auto seq = hs::make_sequence("static", {.seed = 2});
+  HandPoseEstimator plain(only({"palm", "gun", "fist"}), gesture_params());
+  HandPoseEstimator stamped(only({"palm", "gun", "fist"}), gesture_params());
+  for (std::size_t i = 0; i < 6; ++i) {
+    const auto frame = seq.render(i);
+    const Track* a = plain.process(frame.points).track("hand");
+    if (i == 3) {
+      CHECK_THROWS_WITH(stamped.process(frame.points, std::nan("")), Contains("stamp_s"));
+      CHECK_THROWS_AS(stamped.process(frame.points, std::numeric_limits<double>::infinity()),
+                      std::invalid_argument);
+    }
+    CHECK(stamped.matcher().next_stamp() == seq.frames[i].time);
+    const Track* b = stamped.process(frame.points, seq.frames[i].time).track("hand");
+    REQUIRE(a != nullptr);
+    REQUIRE(b != nullptr);
+    CHECK(a->template_name == b->template_name);
+    CHECK(a->T_camera_model.isApprox(b->T_camera_model, 1e-12));
+    CHECK(a->score == b->score);
+  }
 }

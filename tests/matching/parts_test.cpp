@@ -3,6 +3,8 @@
 // The parts of matching/ on hand-made clusters, templates and candidates.
 #include <cmath>
 #include <limits>
+#include <numbers>
+#include <string>
 #include <vector>
 
 #include <handpose/matching.hpp>
@@ -81,7 +83,7 @@ TEST_CASE("FrameClusters: small and wide clusters are left out; the nearest larg
   CHECK(fc.search_start() == 0);
   CHECK(fc.search_start(0) == 1);
   // With a share of 1 the largest starts.
-  FrameClusters largest({.hand_cluster_share = 1.0});
+  FrameClusters largest({.hand_share = 1.0});
   largest.gather(f.points, {}, f.clustering, false);
   CHECK(largest.search_start() == 1);
   // Nearest by centroid, within a bound.
@@ -190,26 +192,28 @@ TEST_CASE("TrackMemory: constant velocity over the frames, and a restart forgets
           "[matching][parts]") {
   TrackMemory m;
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  m.remember(2, T, true);  // a first pose: no velocity yet
+  m.remember(2, T, true, 0.0);  // a first pose: no velocity yet
   CHECK(m.active);
   CHECK(m.tpl == 2);
   CHECK_FALSE(m.has_velocity);
   CHECK(m.predicted(true).isApprox(T));
   T.translation() = Eigen::Vector3d(0.01, 0.0, 0.0);
-  m.remember(2, T, true);
+  m.remember(2, T, true, 0.1);
   REQUIRE(m.has_velocity);
+  CHECK(m.seen_s == 0.1);
   CHECK(m.predicted(true).translation().x() == Approx(0.02));
   CHECK(m.predicted(false).translation().x() == Approx(0.01));
   m.missing = 2;  // two frames unseen: three steps ahead
   CHECK(m.predicted(true).translation().x() == Approx(0.04));
   m.level = 0.005;
   m.worse = 2;
-  m.restart_keeping_level(1, T);
+  m.restart_keeping_level(1, T, 0.2);
   CHECK_FALSE(m.has_velocity);
   CHECK(m.missing == 0);
   CHECK(m.level == 0.005);
   CHECK(m.worse == 2);
-  m.remember(1, T, false);
+  CHECK(m.seen_s == 0.2);
+  m.remember(1, T, false, 0.3);
   CHECK(m.level == 0.0);
   CHECK(m.worse == 0);
 }
@@ -222,7 +226,7 @@ TEST_CASE("LossTest: the bound follows the depth noise for gestures, and motion 
   ball.kind = TemplateKind::object;
   set.add(ball);
   const LossParams p;  // 15 mm at 1.8 m
-  const LossTest loss(p, set);
+  const LossTest loss(p, true, set);
   CHECK(loss.believable(fit("palm", 0.014)));
   CHECK_FALSE(loss.believable(fit("palm", 0.016)));
   // At 1.2 m the noise is (1.2 / 1.8)^2 of it: so is the bound (6.7 mm) ...
@@ -231,24 +235,121 @@ TEST_CASE("LossTest: the bound follows the depth noise for gestures, and motion 
   // ... but never below 0.3 of it (4.5 mm) ...
   CHECK(loss.believable(fit("palm", 0.0044, 0.5)));
   CHECK_FALSE(loss.believable(fit("palm", 0.0046, 0.5)));
-  // ... and an object's bound only grows.
+  // ... and an object's bound only grows, as every bound does in a grasping scene.
   CHECK(loss.believable(fit("ball", 0.014, 0.9)));
+  const LossTest grasping(p, false, set);
+  CHECK(grasping.believable(fit("palm", 0.014, 0.9)));
+  CHECK_FALSE(grasping.believable(fit("palm", 0.016, 0.9)));
   CHECK(loss.believable(fit("palm", 0.03, 3.0)));  // (3/1.8)^2 x 15 mm = 42 mm
   CHECK_FALSE(loss.believable(fit("palm", 0.004, 1.8, 0.4)));  // too few matched points
   CHECK_FALSE(loss.believable(fit("palm", std::numeric_limits<double>::infinity())));
-  // 4 m/s at 30 Hz: 13 cm a frame, more for each frame unseen.
+  // 4 m/s: 13 cm in 1/30 s, twice that in 2/30 s.
   TrackMemory m;
-  m.remember(0, Eigen::Isometry3d::Identity(), false);
+  m.remember(0, Eigen::Isometry3d::Identity(), false, 0.0);
   Eigen::Isometry3d pred = Eigen::Isometry3d::Identity();
   pred.translation().z() = 1.8 - 0.12;
-  CHECK(loss.believable(fit("palm", 0.005), m, pred));
+  CHECK(loss.believable(fit("palm", 0.005), m, pred, 1.0 / 30.0));
   pred.translation().z() = 1.8 - 0.14;
-  CHECK_FALSE(loss.believable(fit("palm", 0.005), m, pred));
-  m.missing = 1;
-  CHECK(loss.believable(fit("palm", 0.005), m, pred));
+  CHECK_FALSE(loss.believable(fit("palm", 0.005), m, pred, 1.0 / 30.0));
+  CHECK(loss.believable(fit("palm", 0.005), m, pred, 2.0 / 30.0));
   // Switched off, any finite fit is believable.
-  const LossParams off{.detect_loss = false};
-  const LossTest none(off, set);
-  CHECK(none.believable(fit("palm", 1.0), m, Eigen::Isometry3d::Identity()));
+  const LossParams off{.enabled = false};
+  const LossTest none(off, true, set);
+  CHECK(none.believable(fit("palm", 1.0), m, Eigen::Isometry3d::Identity(), 0.0));
   CHECK_FALSE(none.believable(fit("palm", std::numeric_limits<double>::infinity())));
+}
+
+TEST_CASE("MatcherParams: the defaults, group by group", "[matching][parts]") {
+  const MatcherParams p;
+  CHECK(p.mode == MatchMode::automatic);
+  CHECK(p.gestures.empty());
+  CHECK(p.approach == std::vector<std::string>{"approach_1", "approach_2", "approach_3"});
+  CHECK(p.seed == 0);
+  CHECK(p.num_threads == 1);
+  const ClusterParams& c = p.clusters;
+  CHECK(c.min_points == 100);
+  CHECK(c.max_extent == 0.7);
+  CHECK(c.hand_share == 0.25);
+  CHECK(c.crop_extent == 0.45);
+  CHECK(c.crop_radius == 0.15);
+  CHECK(c.crop_geodesic);
+  CHECK(c.geodesic_cell == 0.02);
+  CHECK(c.geodesic_link == 2.0);
+  CHECK(c.hold_distance == 0.02);
+  CHECK(c.hold_samples == 64);
+  CHECK(c.hold_share == 0.25);
+  const ScoreParams& sc = p.scoring;
+  CHECK(sc.score == MatchScore::symmetric);
+  CHECK(sc.model_points == 400);
+  CHECK(sc.data_points == 800);
+  CHECK(sc.box_margin == 0.01);
+  CHECK(sc.shared_box);
+  const SearchParams& se = p.search;
+  CHECK(se.stochastic.restarts == 50);
+  CHECK(se.track.max_iterations == 30);
+  CHECK(se.track.tolerance == 1e-4);
+  CHECK(se.track.max_correspondence_distance == 0.05);
+  CHECK(se.track.trim_fraction == 0.0);
+  CHECK(se.contact_track.max_iterations == 30);
+  CHECK(se.contact_track.tolerance == 1e-4);
+  CHECK(se.contact_track.max_correspondence_distance == 0.02);
+  CHECK(se.contact_track.trim_fraction == 0.2);
+  CHECK(se.around_rotation == Approx(30.0 * std::numbers::pi / 180.0));
+  CHECK(se.around_translation_sigma == 0.03);
+  const FollowParams& f = p.follow;
+  CHECK(f.predict);
+  CHECK(f.second_start_step == 0.02);
+  CHECK(f.confirm_searches == 2);
+  CHECK(f.local_reinit);
+  CHECK(f.coast_frames == 3);
+  CHECK(f.association_reach == 0.15);
+  const LossParams& l = p.loss;
+  CHECK(l.enabled);
+  CHECK(l.score == 0.015);
+  CHECK(l.depth == 1.8);
+  CHECK(l.min_scale == 0.3);
+  CHECK(l.min_fitness == 0.5);
+  CHECK(l.max_speed == 4.0);
+  const RecheckParams& r = p.recheck;
+  CHECK(r.enabled);
+  CHECK(r.ratio == 1.15);
+  CHECK(r.frames == 3);
+  CHECK(r.patience == 15);
+  CHECK(r.level_rate == 0.1);
+  CHECK(p.label.enabled);
+  CHECK(p.label.margin == 0.08);
+  CHECK(p.label.frames == 2);
+  CHECK(p.grasp.max_clusters == 4);
+  CHECK(p.grasp.interaction_retry == 5);
+  CHECK(p.grasp.held_slide == 0.03);
+  CHECK(PoseMatcher::frame_rate == 30.0);
+  CHECK_NOTHROW(p.validate());
+}
+
+TEST_CASE("MatcherParams: a field out of its domain is named with its group",
+          "[matching][parts]") {
+  const auto refused = [](auto&& change, const char* message) {
+    MatcherParams p;
+    change(p);
+    CHECK_THROWS_WITH(p.validate(), Contains(message));
+  };
+  refused([](MatcherParams& p) { p.num_threads = -1; }, "MatcherParams: num_threads");
+  refused([](MatcherParams& p) { p.clusters.hand_share = 0.0; }, "ClusterParams: hand_share");
+  refused([](MatcherParams& p) { p.clusters.hold_samples = 0; }, "ClusterParams: hold_samples");
+  refused([](MatcherParams& p) { p.clusters.geodesic_cell = std::nan(""); },
+          "ClusterParams: geodesic_cell");
+  refused([](MatcherParams& p) { p.scoring.data_points = 0; }, "ScoreParams: data_points");
+  refused([](MatcherParams& p) { p.scoring.box_margin = -0.01; }, "ScoreParams: box_margin");
+  refused([](MatcherParams& p) { p.search.around_translation_sigma = -1.0; },
+          "SearchParams: around_translation_sigma");
+  refused([](MatcherParams& p) { p.search.track.max_iterations = -1; }, "IcpParams");
+  refused([](MatcherParams& p) { p.follow.coast_frames = -1; }, "FollowParams: confirm_searches");
+  refused([](MatcherParams& p) { p.follow.association_reach = std::numeric_limits<double>::infinity(); },
+          "FollowParams: association_reach");
+  refused([](MatcherParams& p) { p.loss.max_speed = 0.0; }, "LossParams: max_speed");
+  refused([](MatcherParams& p) { p.loss.min_scale = 2.0; }, "LossParams: min_scale");
+  refused([](MatcherParams& p) { p.recheck.level_rate = 0.0; }, "RecheckParams: level_rate");
+  refused([](MatcherParams& p) { p.label.frames = 0; }, "LabelParams");
+  refused([](MatcherParams& p) { p.grasp.max_clusters = 0; }, "GraspParams: max_clusters");
+  refused([](MatcherParams& p) { p.grasp.held_slide = std::nan(""); }, "GraspParams: held_slide");
 }

@@ -69,8 +69,8 @@ int sr305_palms(double crop_extent, bool geodesic) {
     ep.planes.max_planes = 0;  // no wall or table in view
     ep.matcher.seed = 1;
     ep.matcher.num_threads = 2;
-    ep.matcher.crop_extent = crop_extent;
-    ep.matcher.crop_geodesic = geodesic;
+    ep.matcher.clusters.crop_extent = crop_extent;
+    ep.matcher.clusters.crop_geodesic = geodesic;
     handpose::HandPoseEstimator est(paper_gestures(), ep);
     const handpose::Track* hand = est.process(cloud.points).track("hand");
     REQUIRE(hand != nullptr);
@@ -89,7 +89,7 @@ TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is fo
   // its geodesic extremity. Without them, fewer: the next test.
   CHECK(sr305_palms(0.45, true) == 8);
   handpose::EstimatorParams bad;
-  bad.matcher.crop_radius = 0.0;
+  bad.matcher.clusters.crop_radius = 0.0;
   CHECK_THROWS_WITH(handpose::HandPoseEstimator(paper_gestures(), bad), Contains("crop_radius"));
 }
 

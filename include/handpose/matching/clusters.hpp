@@ -4,10 +4,13 @@
 // The frame's clusters as matching sees them, and which of them holds the hand.
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <memory>
 #include <span>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -22,22 +25,45 @@ namespace handpose {
 
 /// Which clusters can be a hand or an object, and where a new hand search starts.
 struct ClusterParams {
-  std::size_t min_cluster_points = 100;  ///< smaller clusters are noise
-  double max_cluster_extent = 0.7;       ///< [m] a hand with its forearm fits; a wall does not
+  std::size_t min_points = 100;  ///< smaller clusters are noise
+  double max_extent = 0.7;       ///< [m] a hand with its forearm fits; a wall does not
   /// A new hand search starts on the cluster nearest the camera among those holding at least
-  /// this share of the largest one's points; 1 = always the largest.
-  double hand_cluster_share = 0.25;
-  /// [m] With no background removed, a cluster wider than this is no hand but may hold one
-  /// before a body at its depth: a new hand search takes its fronts instead. 0 = never.
+  /// this share of the largest one's points (a hand held out in front of a body, as in the NYU
+  /// frames, where no background plane is left to remove); 1 = always the largest.
+  double hand_share = 0.25;
+  /// [m] With no background removed (PoseMatcher::update's `background_removed`), a cluster
+  /// wider than this is no hand but may hold one before a body at its depth (a sensor close to
+  /// a person, as the SR305 frames): a new hand search takes its fronts instead. 0 = never.
+  /// (With a wall removed, a hand's cluster with its forearm is often wider.)
   double crop_extent = 0.45;
   double crop_radius = 0.15;  ///< [m] a front: the points within this of its centre point
-  bool crop_geodesic = true;  ///< a second front at the cluster's geodesic extremity
+  /// A wide cluster also gets a second front, around its end farthest from its centre along
+  /// its surface (the fingertips of an arm held out sideways, or reaching down from above),
+  /// when that lies beyond crop_radius from the first; a new search runs on both.
+  bool crop_geodesic = true;
   double geodesic_cell = 0.02;  ///< [m] the geodesic front's voxels
   double geodesic_link = 2.0;   ///< voxels within this many cells are linked
   /// [m] a template point placed within this of a cluster's point lies on that cluster
   double hold_distance = 0.02;
   std::size_t hold_samples = 64;  ///< template points tested for it
   double hold_share = 0.25;       ///< a cluster holds a template that has this share on it
+
+  /// @throws std::invalid_argument naming the field out of its domain
+  void validate() const {
+    const auto check = [](bool ok, const char* what) {
+      if (!ok)
+        throw std::invalid_argument(std::string("ClusterParams: ") + what);
+    };
+    check(max_extent > 0.0, "max_extent must be > 0");
+    check(hand_share > 0.0 && hand_share <= 1.0, "hand_share must be in (0, 1]");
+    check(crop_extent >= 0.0, "crop_extent must be >= 0");
+    check(crop_radius > 0.0, "crop_radius must be > 0");
+    check(geodesic_cell > 0.0 && std::isfinite(geodesic_cell), "geodesic_cell must be > 0");
+    check(geodesic_link > 0.0 && std::isfinite(geodesic_link), "geodesic_link must be > 0");
+    check(hold_distance > 0.0 && std::isfinite(hold_distance), "hold_distance must be > 0");
+    check(hold_samples >= 1, "hold_samples must be >= 1");
+    check(hold_share > 0.0 && hold_share <= 1.0, "hold_share must be in (0, 1]");
+  }
 };
 
 /// A cluster's points, copied out of the frame, with its search structures.
@@ -181,7 +207,7 @@ class FrameClusters {
   }
 
   /// The cluster a new hand search starts on: the one nearest the camera (by its centroid)
-  /// among those with at least hand_cluster_share of the largest's points; ties and share 1:
+  /// among those with at least hand_share of the largest's points; ties and share 1:
   /// the largest. A cluster wider than crop_extent on a crop frame is not a hand: its fronts
   /// stand in for it. -1 when there is none.
   [[nodiscard]] int search_start(int exclude = -1) const {
@@ -193,7 +219,7 @@ class FrameClusters {
       if (eligible(k))
         largest = std::max(largest, clusters_[k].points.size());
     }
-    const double floor = p_.hand_cluster_share * static_cast<double>(largest);
+    const double floor = p_.hand_share * static_cast<double>(largest);
     int best = -1;
     for (std::size_t k = 0; k < clusters_.size(); ++k) {
       const auto& c = clusters_[k];
@@ -227,7 +253,7 @@ class FrameClusters {
  private:
   // Whether c is a better start than b (search_start).
   [[nodiscard]] bool nearer_start(const ClusterCloud& c, const ClusterCloud& b) const {
-    if (p_.hand_cluster_share >= 1.0)
+    if (p_.hand_share >= 1.0)
       return c.points.size() > b.points.size();
     const double dc = c.centroid.norm(), db = b.centroid.norm();
     return dc < db || (dc == db && c.points.size() > b.points.size());
@@ -253,14 +279,14 @@ class FrameClusters {
     return v;
   }
 
-  // The clusters of at least min_cluster_points and at most max_cluster_extent, in label order.
+  // The clusters of at least min_points and at most max_extent, in label order.
   template <point_cloud Cloud>
   void collect(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c) {
     all_.clear();
     all_.resize(static_cast<std::size_t>(c.cluster_count));
     wanted_.assign(all_.size(), 0);
     for (std::size_t l = 0; l < all_.size() && l < c.sizes.size(); ++l) {
-      if (c.sizes[l] < p_.min_cluster_points)
+      if (c.sizes[l] < p_.min_points)
         continue;
       wanted_[l] = 1;
       all_[l].points = spare_points();
@@ -277,10 +303,10 @@ class FrameClusters {
     for (std::size_t l = 0; l < all_.size(); ++l) {
       auto& cc = all_[l];
       cc.id = static_cast<int>(l);
-      if (cc.points.size() < p_.min_cluster_points)
+      if (cc.points.size() < p_.min_points)
         continue;
       cc.measure();
-      if (cc.extent > p_.max_cluster_extent) {
+      if (cc.extent > p_.max_extent) {
         spare_points_.push_back(std::move(cc.points));  // too wide (a wall), its buffer kept
         continue;
       }
@@ -289,7 +315,7 @@ class FrameClusters {
   }
 
   // Appends the front of wide cluster l around `at` (the points within crop_radius of it),
-  // without its tree; nothing when it holds fewer than min_cluster_points.
+  // without its tree; nothing when it holds fewer than min_points.
   void add_front(std::size_t l, const Eigen::Vector3f& at) {
     const float r2 = static_cast<float>(p_.crop_radius * p_.crop_radius);
     ClusterCloud crop;
@@ -300,7 +326,7 @@ class FrameClusters {
       if ((q - at).squaredNorm() <= r2)
         crop.points.push_back(q);
     }
-    if (crop.points.size() < p_.min_cluster_points) {
+    if (crop.points.size() < p_.min_points) {
       spare_points_.push_back(std::move(crop.points));
       return;
     }

@@ -39,7 +39,10 @@ struct EstimatorParams {
   /// eps would cut a hand along), and the planes' min_share divided by it (a table's share of
   /// the pixels shrinks as its distance grows: 1.6% at 2.5 m). 0 = fixed thresholds.
   double noise_reference_depth = 2.0;
+  /// The frame's median depth is taken over at most this many finite points, at a fixed stride.
+  std::size_t noise_samples = 1024;
 
+  /// @throws std::invalid_argument naming the stage and the field out of its domain
   void validate() const {
     planes.validate();
     clusters.validate();
@@ -47,6 +50,8 @@ struct EstimatorParams {
     if (!(noise_reference_depth >= 0.0) || !std::isfinite(noise_reference_depth)) {
       throw std::invalid_argument("EstimatorParams: noise_reference_depth must be >= 0 and finite");
     }
+    if (noise_samples < 1)
+      throw std::invalid_argument("EstimatorParams: noise_samples must be >= 1");
   }
 };
 
@@ -76,10 +81,13 @@ class HandPoseEstimator {
   /// Forgets the tracks; the next frame searches afresh.
   void reset() { matcher_.reset(); }
 
-  /// One frame. Non-finite points (depth holes) are skipped. The result stays valid until
-  /// the next call.
+  /// One frame, taken at time `stamp_s` [s] (the sensor's clock; later frames, later stamps).
+  /// Non-finite points (depth holes) are skipped. The result stays valid until the next call.
+  /// @throws std::invalid_argument for a stamp that is not finite
   template <point_cloud Cloud>
-  const FrameResult& process(const Cloud& cloud) {
+  const FrameResult& process(const Cloud& cloud, double stamp_s) {
+    if (!std::isfinite(stamp_s))
+      throw std::invalid_argument("HandPoseEstimator::process: stamp_s must be finite");
     using clock = std::chrono::steady_clock;
     const auto ms = [](clock::time_point a, clock::time_point b) {
       return std::chrono::duration<double, std::milli>(b - a).count();
@@ -97,21 +105,29 @@ class HandPoseEstimator {
                     ? Clustering{}
                     : cluster_dbscan(cloud, background.remaining, clusters, workspace_);
     const auto t2 = clock::now();
-    matcher_.update(cloud, background.remaining, clusters_, result_, !background.planes.empty());
+    matcher_.update(cloud, background.remaining, clusters_, result_, stamp_s,
+                    !background.planes.empty());
     const auto t3 = clock::now();
     result_.timings_ms = {ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t0, t3)};
     return result_;
   }
 
+  /// One frame of a sensor running at PoseMatcher::frame_rate (30 Hz): frames 1 / 30 s apart
+  /// (PoseMatcher::next_stamp).
+  template <point_cloud Cloud>
+  const FrameResult& process(const Cloud& cloud) {
+    return process(cloud, matcher_.next_stamp());
+  }
+
  private:
-  // max(1, (median depth / noise_reference_depth)^2) over at most 1,024 finite points taken at
-  // a fixed stride.
+  // max(1, (median depth / noise_reference_depth)^2) over at most noise_samples finite points
+  // taken at a fixed stride.
   template <point_cloud Cloud>
   double noise_scale(const Cloud& cloud) {
     if (p_.noise_reference_depth <= 0.0)
       return 1.0;
     const std::size_t n = point_count(cloud);
-    const std::size_t stride = std::max<std::size_t>(1, n / 1024);
+    const std::size_t stride = std::max<std::size_t>(1, n / p_.noise_samples);
     depths_.clear();
     for (std::size_t i = 0; i < n; i += stride) {
       const Eigen::Vector3d p = point3d(cloud, i);

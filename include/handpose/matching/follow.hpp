@@ -5,8 +5,10 @@
 // it for loss, re-initialise it; or find it by a full search.
 
 #include <algorithm>
+#include <cmath>
 #include <optional>
 #include <span>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -25,19 +27,27 @@ struct FollowParams {
   /// [m] a prediction that moves a track farther than this in one frame is checked against
   /// ICP from the track's last pose (a sliding fit accelerates itself); infinity = never.
   double second_start_step = 0.02;
-  /// A track a full search found is searched for again on each of this many frames after
-  /// (each frame draws other restarts), and the better fit kept. 0 = never.
+  /// Gesture tracks (Algorithm 2) only: a track a full search found is searched for again on
+  /// each of this many frames after (each frame draws other restarts), and the better fit
+  /// kept; one search's pick, far from the camera or in heavy noise, is sometimes a hand
+  /// turned upside down. 0 = never.
   int confirm_searches = 2;
   /// On a loss, first a stochastic search around the last good pose (then the full search).
   bool local_reinit = true;
   int coast_frames = 3;  ///< frames a track with no cluster coasts on its prediction
   /// [m] a track none of whose clusters holds its template takes the nearest cluster within
-  /// this (plus its farthest move since it was seen)
+  /// this (plus its farthest move, LossParams::max_speed, since it was seen)
   double association_reach = 0.15;
-  /// Hysteresis on the label (LabelHysteresis, with switch_margin and switch_frames).
-  bool smooth = true;
-  double switch_margin = 0.08;  ///< a challenger's summed relative lead to switch, per frame
-  int switch_frames = 2;        ///< ... over this many frames
+
+  /// @throws std::invalid_argument naming the field out of its domain
+  void validate() const {
+    if (!(second_start_step > 0.0))
+      throw std::invalid_argument("FollowParams: second_start_step must be > 0");
+    if (confirm_searches < 0 || coast_frames < 0)
+      throw std::invalid_argument("FollowParams: confirm_searches and coast_frames must be >= 0");
+    if (!(association_reach >= 0.0) || !std::isfinite(association_reach))
+      throw std::invalid_argument("FollowParams: association_reach must be >= 0 and finite");
+  }
 };
 
 /// The track of `role` that reports template `pick` of the candidates `cs` on cluster id
@@ -60,10 +70,16 @@ struct FollowParams {
 /// Follows one tracked thing through the frame whose clusters and searches it is given.
 class Follower {
  public:
-  Follower(const FollowParams& follow, const RecheckParams& recheck, FrameClusters& clusters,
-           const Searcher& search, const LossTest& loss, std::vector<double>& scratch)
-      : p_(follow), recheck_(recheck), clusters_(clusters), search_(search), loss_(loss),
-        scores_(scratch) {}
+  /// The frame's clusters, searches and loss test; its time stamp `stamp_s` [s]; `scratch`
+  /// the label's buffer, kept from frame to frame.
+  Follower(const FollowParams& follow, const LabelParams& label, const RecheckParams& recheck,
+           FrameClusters& clusters, const Searcher& search, const LossTest& loss, double stamp_s,
+           std::vector<double>& scratch)
+      : p_(follow), label_(label), recheck_(recheck), clusters_(clusters), search_(search),
+        loss_(loss), stamp_s_(stamp_s), scores_(scratch) {}
+
+  /// [s] the frame's time stamp
+  [[nodiscard]] double stamp_s() const noexcept { return stamp_s_; }
 
   /// Tracks (or finds) the thing of memory m with the templates `tpls` (indices into the
   /// set), appends its track as `role` to `out`, and returns the state reached. `avoid`: a
@@ -89,7 +105,7 @@ class Follower {
       return m.missing <= p_.coast_frames ? std::optional(TrackState::lost) : std::nullopt;
     }
     CandidateSet cs = track_from(m, pred, tpls, k);
-    if (loss_.believable(cs.best_fit(), m, pred)) {
+    if (loss_.believable(cs.best_fit(), m, pred, stamp_s_ - m.seen_s)) {
       keep_healthy(m, tpls, k, cs, role, out);
       return TrackState::tracking;
     }
@@ -97,7 +113,7 @@ class Follower {
     if (p_.local_reinit) {
       CandidateSet ls = search_.search_all_around(tpls, k, m.T);
       if (loss_.believable(ls.best_fit())) {
-        m.remember(tpls[ls.best], ls.best_fit().T_camera_model, false);
+        m.remember(tpls[ls.best], ls.best_fit().T_camera_model, false, stamp_s_);
         report(ls, ls.best, k, role, out);
         return TrackState::searching;
       }
@@ -112,8 +128,7 @@ class Follower {
     const int k = clusters_.holding(pt.cloud, pred, avoid);
     if (k >= 0)
       return k;
-    const LossParams& lp = loss_.params();
-    const double reach = p_.association_reach + lp.max_speed * lp.frame_interval * (m.missing + 1);
+    const double reach = p_.association_reach + loss_.params().max_speed * (stamp_s_ - m.seen_s);
     return clusters_.nearest(pred * pt.centroid, reach, avoid);
   }
 
@@ -136,19 +151,19 @@ class Follower {
       const int left = --m.confirm;
       CandidateSet fs = search_.search_all(tpls, k);
       if (fs.best_fit().score < cs.best_fit().score) {
-        m.remember(tpls[fs.best], fs.best_fit().T_camera_model, false);
+        m.remember(tpls[fs.best], fs.best_fit().T_camera_model, false, stamp_s_);
         m.confirm = left;
         report(fs, fs.best, k, role, out);
         return;
       }
     }
-    if (recheck(recheck_, m, tpls, k, search_, cs)) {
+    if (recheck(recheck_, m, tpls, k, search_, cs, stamp_s_)) {
       report(cs, cs.best, k, role, out);
       return;
     }
     // The pose is the best fit's (all templates share the model frame); the label is smoothed.
     const std::size_t pick = smoothed(m, cs, tpls);
-    m.remember(tpls[pick], cs.best_fit().T_camera_model, true);
+    m.remember(tpls[pick], cs.best_fit().T_camera_model, true, stamp_s_);
     report(cs, pick, k, role, out);
     out.tracks.back().T_camera_model = cs.best_fit().T_camera_model;
   }
@@ -170,11 +185,11 @@ class Follower {
       if (cs.keep_better(search_.search_all(tpls, static_cast<int>(j))))
         k = static_cast<int>(j);
     }
-    if (!loss_.believable(cs.best_fit()) && loss_.params().detect_loss) {
+    if (!loss_.believable(cs.best_fit()) && loss_.params().enabled) {
       report(cs, cs.best, k, role, out);
       return TrackState::lost;
     }
-    m.remember(tpls[cs.best], cs.best_fit().T_camera_model, false);
+    m.remember(tpls[cs.best], cs.best_fit().T_camera_model, false, stamp_s_);
     m.confirm = p_.confirm_searches;
     report(cs, cs.best, k, role, out);
     return TrackState::searching;
@@ -183,14 +198,14 @@ class Follower {
   // The label to report (LabelHysteresis): a position in `tpls`.
   [[nodiscard]] std::size_t smoothed(TrackMemory& m, const CandidateSet& cs,
                                      std::span<const std::size_t> tpls) {
-    if (!p_.smooth || !m.active)
+    if (!label_.enabled || !m.active)
       return cs.best;
     const auto cur = std::find(tpls.begin(), tpls.end(), m.tpl);
     scores_.clear();
     for (const auto& c : cs.fits)
       scores_.push_back(c.score);
-    return m.label.update(static_cast<std::size_t>(cur - tpls.begin()), scores_, p_.switch_margin,
-                          p_.switch_frames);
+    return m.label.update(static_cast<std::size_t>(cur - tpls.begin()), scores_, label_.margin,
+                          label_.frames);
   }
 
   void report(const CandidateSet& cs, std::size_t pick, int k, const char* role,
@@ -199,10 +214,12 @@ class Follower {
   }
 
   const FollowParams& p_;
+  const LabelParams& label_;
   const RecheckParams& recheck_;
   FrameClusters& clusters_;
   const Searcher& search_;
   const LossTest& loss_;
+  double stamp_s_;
   std::vector<double>& scores_;
 };
 
@@ -214,7 +231,8 @@ struct MatchFrame {
   const Searcher& search;
   const LossTest& loss;
   Follower& follower;
-  bool predict;  ///< FollowParams::predict
+  bool predict;   ///< FollowParams::predict
+  double stamp_s;  ///< [s] the frame's time stamp
 };
 
 }  // namespace handpose

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <limits>
 #include <span>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -46,9 +47,15 @@ struct GraspParams {
   int interaction_retry = 5;     ///< frames before a failed interaction search is tried again
   /// [m] a held object's refinement that moves farther than this off its start has left it
   double held_slide = 0.03;
-  /// [m] an object's template point with no correspondence counts at this in its whole score
-  /// (the tracking ICP's correspondence bound)
-  double missing_distance = 0.02;
+
+  /// @throws std::invalid_argument naming the field out of its domain
+  void validate() const {
+    if (max_clusters < 1 || interaction_retry < 0)
+      throw std::invalid_argument(
+          "GraspParams: max_clusters must be >= 1, interaction_retry >= 0");
+    if (!(held_slide > 0.0))
+      throw std::invalid_argument("GraspParams: held_slide must be > 0");
+  }
 };
 
 /// Algorithm 3: the object and the hand. At the start the object templates are searched on
@@ -59,10 +66,12 @@ struct GraspParams {
 class GraspTracker {
  public:
   /// Template indices into the set: approach poses, objects and interactions.
-  GraspTracker(GraspParams params, std::vector<std::size_t> approach,
+  /// `missing_distance` [m]: an object template's point with no correspondence counts at this
+  /// in its whole score (the tracking ICP's correspondence bound).
+  GraspTracker(GraspParams params, double missing_distance, std::vector<std::size_t> approach,
                std::vector<std::size_t> objects, std::vector<std::size_t> interactions)
-      : p_(params), approach_(std::move(approach)), objects_(std::move(objects)),
-        interactions_(std::move(interactions)) {}
+      : p_(params), missing_distance_(missing_distance), approach_(std::move(approach)),
+        objects_(std::move(objects)), interactions_(std::move(interactions)) {}
 
   void reset() {
     hand_ = {};
@@ -150,7 +159,7 @@ class GraspTracker {
       }
     }
     if (best_k >= 0) {
-      hand_.remember(approach_[best.best], best.best_fit().T_camera_model, false);
+      hand_.remember(approach_[best.best], best.best_fit().T_camera_model, false, f.stamp_s);
       out.tracks.push_back(make_track("hand", best, best.best, f.clusters.at(best_k).id));
     }
     out.state = TrackState::searching;
@@ -185,7 +194,7 @@ class GraspTracker {
       const CandidateSet cs = f.search.search_all(objects_, static_cast<int>(k));
       for (std::size_t i = 0; i < cs.fits.size(); ++i) {
         const double whole = scorer.whole_score(objects_[i], f.clusters[k], cs.fits[i],
-                                                p_.missing_distance);
+                                                missing_distance_);
         if (whole < best_score) {
           best_score = whole;
           best = cs;
@@ -196,7 +205,7 @@ class GraspTracker {
     }
     if (best_k < 0)
       return;
-    object_.remember(objects_[best_i], best.fits[best_i].T_camera_model, false);
+    object_.remember(objects_[best_i], best.fits[best_i].T_camera_model, false, f.stamp_s);
     object_cluster_ = best_k;
     out.tracks.push_back(make_track("object", best, best_i, f.clusters.at(best_k).id));
   }
@@ -248,7 +257,7 @@ class GraspTracker {
       return false;
     out.tracks.clear();
     hand_ = {};
-    hand_.remember(held_[cs.best], cs.best_fit().T_camera_model, false);
+    hand_.remember(held_[cs.best], cs.best_fit().T_camera_model, false, f.stamp_s);
     out.tracks.push_back(make_track("hand", cs, cs.best, f.clusters.at(k).id));
     interacting_ = true;  // the object's memory stays: it is refined from it while held
     out.state = TrackState::interaction;
@@ -306,10 +315,11 @@ class GraspTracker {
     o.rmse = c.rmse;
     o.score = c.score;
     o.fitness = c.fitness;
-    object_.remember(oi, c.T_camera_model, own);
+    object_.remember(oi, c.T_camera_model, own, f.stamp_s);
   }
 
   GraspParams p_;
+  double missing_distance_;
   std::vector<std::size_t> approach_, objects_, interactions_;
   std::vector<std::size_t> held_;  // the interaction templates of the object held
   TrackMemory hand_, object_;

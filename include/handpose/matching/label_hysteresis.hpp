@@ -12,6 +12,22 @@
 
 namespace handpose {
 
+/// Hysteresis on the gesture label (LabelHysteresis): another template takes over when its
+/// relative lead over the current one, summed over the frames (a frame behind subtracts),
+/// reaches margin x frames: in one frame on a clear change, in `frames` frames at a lead of
+/// `margin`, later on a smaller steady lead.
+struct LabelParams {
+  bool enabled = true;  ///< false: each frame's best score names the label
+  double margin = 0.08;  ///< a relative lead (1 - score / current score) a frame ...
+  int frames = 2;        ///< ... held over this many frames switches the label
+
+  /// @throws std::invalid_argument naming the field out of its domain
+  void validate() const {
+    if (!(margin >= 0.0) || frames < 1)
+      throw std::invalid_argument("LabelParams: margin must be >= 0, frames >= 1");
+  }
+};
+
 /// Hysteresis on a label chosen frame by frame by the lowest score (PoseMatcher's gesture
 /// label). The best other label gathers evidence against the current one: each frame its
 /// relative lead, 1 - its score / the current's (negative while it is behind; the sum is kept

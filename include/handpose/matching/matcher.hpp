@@ -3,6 +3,7 @@
 #pragma once
 // PoseMatcher: the paper's matching strategy as a facade over the parts of matching/.
 
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <stdexcept>
@@ -50,10 +51,8 @@ class PoseMatcher {
         grasping_(p_.mode == MatchMode::grasping ||
                   (p_.mode == MatchMode::automatic &&
                    !set_.of_kind(TemplateKind::object).empty())),
-        scorer_(set_, {.score = p_.score, .model_points = p_.model_points}),
-        clusters_(cluster_params(p_)),
-        search_(search_params(p_, grasping_)),
-        loss_(loss_params(p_, grasping_)),
+        scorer_(set_, p_.scoring),
+        clusters_(p_.clusters),
         follow_(follow_params(p_, grasping_)),
         recheck_(recheck_params(p_, grasping_)),
         tracker_(make_tracker()) {}
@@ -68,73 +67,64 @@ class PoseMatcher {
     frame_ = 0;
   }
 
-  /// One frame: the clusters of cloud[indices] (Clustering labels, one per entry of
-  /// `indices`; indices empty = the whole cloud). Fills `out` (its timings are the caller's).
+  /// One frame, taken at time `stamp_s` [s] (the sensor's clock; later frames, later
+  /// stamps): the clusters of cloud[indices] (Clustering labels, one per entry of `indices`;
+  /// indices empty = the whole cloud). Fills `out` (its timings are the caller's).
   /// `background_removed` false: nothing (no wall, no table) was taken from behind the
   /// clusters, so a cluster wider than crop_extent may be a person with the hand held before
-  /// them, and a new hand search takes its front (see MatcherParams::crop_extent).
+  /// them, and a new hand search takes its fronts (see ClusterParams::crop_extent).
+  /// @throws std::invalid_argument for a stamp that is not finite
   template <point_cloud Cloud>
   void update(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c,
-              FrameResult& out, bool background_removed = true) {
+              FrameResult& out, double stamp_s, bool background_removed = true) {
+    if (!std::isfinite(stamp_s))
+      throw std::invalid_argument("PoseMatcher::update: stamp_s must be finite");
     out.frame = frame_;
     out.tracks.clear();
     out.state = TrackState::empty;
-    clusters_.gather(cloud, indices, c, !background_removed && p_.crop_extent > 0.0);
+    clusters_.gather(cloud, indices, c, !background_removed && p_.clusters.crop_extent > 0.0);
     out.cluster_count = clusters_.cluster_count();
-    const Searcher search(search_, scorer_, clusters_, frame_);
-    const LossTest loss(loss_, set_);
-    Follower follower(follow_, recheck_, clusters_, search, loss, scores_);
-    MatchFrame frame{set_, clusters_, search, loss, follower, follow_.predict};
+    const Searcher search(p_.search, {frame_, p_.seed, p_.num_threads, grasping_}, scorer_,
+                          clusters_);
+    const LossTest loss(p_.loss, !grasping_, set_);
+    Follower follower(follow_, p_.label, recheck_, clusters_, search, loss, stamp_s, scores_);
+    MatchFrame frame{set_, clusters_, search, loss, follower, follow_.predict, stamp_s};
     std::visit([&](auto& t) { t.update(frame, out); }, tracker_);
     ++frame_;
   }
 
+  /// One frame of a sensor running at `frame_rate` (30 Hz), frames 1 / 30 s apart: update at
+  /// next_stamp().
+  template <point_cloud Cloud>
+  void update(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c,
+              FrameResult& out, bool background_removed = true) {
+    update(cloud, indices, c, out, next_stamp(), background_removed);
+  }
+
+  /// [s] the next frame's stamp for a sensor at `frame_rate`: frames since the start (or the
+  /// last reset) / frame_rate.
+  [[nodiscard]] double next_stamp() const noexcept {
+    return static_cast<double>(frame_) / frame_rate;
+  }
+
+  /// [Hz] the frame rate update() without a stamp assumes (Kinect v1)
+  static constexpr double frame_rate = 30.0;
+
  private:
   using Tracker = std::variant<GestureTracker, GraspTracker>;
 
-  [[nodiscard]] static ClusterParams cluster_params(const MatcherParams& p) {
-    return {.min_cluster_points = p.min_cluster_points,
-            .max_cluster_extent = p.max_cluster_extent,
-            .hand_cluster_share = p.hand_cluster_share,
-            .crop_extent = p.crop_extent,
-            .crop_radius = p.crop_radius,
-            .crop_geodesic = p.crop_geodesic};
-  }
-  // In a grasping scene the search's fit is polished by the tracking ICP that leaves the
-  // hidden parts out (contact_track), which also tracks.
-  [[nodiscard]] static SearchParams search_params(const MatcherParams& p, bool grasping) {
-    return {.search = p.search,
-            .track = grasping ? p.contact_track : p.track,
-            .around_rotation = p.reinit_rotation,
-            .polish = grasping,
-            .seed = p.seed,
-            .num_threads = p.num_threads};
-  }
-  [[nodiscard]] static LossParams loss_params(const MatcherParams& p, bool grasping) {
-    return {.detect_loss = p.detect_loss,
-            .score = p.loss_score,
-            .depth = p.loss_depth,
-            .follows_noise = !grasping,
-            .min_fitness = p.min_fitness,
-            .max_speed = p.max_speed,
-            .frame_interval = p.frame_interval};
-  }
-  // Confirming searches are for gestures: in a grasping scene touch and occlusion move the
-  // scores anyway.
+  // Confirming searches and the recheck are for gestures: in a grasping scene touch and
+  // occlusion move the scores anyway.
   [[nodiscard]] static FollowParams follow_params(const MatcherParams& p, bool grasping) {
-    return {.predict = p.predict,
-            .second_start_step = p.second_start_step,
-            .confirm_searches = grasping ? 0 : p.confirm_searches,
-            .local_reinit = p.local_reinit,
-            .smooth = p.smooth,
-            .switch_margin = p.switch_margin,
-            .switch_frames = p.switch_frames};
+    FollowParams f = p.follow;
+    if (grasping)
+      f.confirm_searches = 0;
+    return f;
   }
   [[nodiscard]] static RecheckParams recheck_params(const MatcherParams& p, bool grasping) {
-    return {.enabled = p.recheck && !grasping,
-            .ratio = p.recheck_ratio,
-            .frames = p.recheck_frames,
-            .patience = p.recheck_patience};
+    RecheckParams r = p.recheck;
+    r.enabled = r.enabled && !grasping;
+    return r;
   }
 
   // The template indices of `names` (all of `kind` when empty).
@@ -162,7 +152,7 @@ class PoseMatcher {
     if (gestures.empty())
       throw std::invalid_argument("PoseMatcher: no gesture template to match");
     if (!grasping_) {
-      if (p_.shared_score_box)
+      if (p_.scoring.shared_box)
         scorer_.share_box(gestures);
       return GestureTracker(std::move(gestures));
     }
@@ -172,7 +162,7 @@ class PoseMatcher {
         present.push_back(n);
     }
     auto approach = present.empty() ? gestures : pick(present, TemplateKind::gesture);
-    return GraspTracker({.missing_distance = p_.contact_track.max_correspondence_distance},
+    return GraspTracker(p_.grasp, p_.search.contact_track.max_correspondence_distance,
                         std::move(approach), pick({}, TemplateKind::object),
                         pick({}, TemplateKind::interaction));
   }
@@ -182,10 +172,8 @@ class PoseMatcher {
   bool grasping_ = false;
   TemplateScorer scorer_;
   FrameClusters clusters_;
-  SearchParams search_;
-  LossParams loss_;
-  FollowParams follow_;
-  RecheckParams recheck_;
+  FollowParams follow_;     // p_.follow, as the algorithm runs it
+  RecheckParams recheck_;   // p_.recheck, as the algorithm runs it
   Tracker tracker_;
   std::vector<double> scores_;  // the label hysteresis' buffer
   int frame_ = 0;

@@ -18,7 +18,7 @@ enum class TrackState : std::uint8_t {
   empty,        ///< no usable cluster in the frame: nothing tracked
   searching,    ///< a full stochastic search ran this frame (first frame, or after a loss)
                 ///< and started the track (the searches that confirm or recheck a running
-                ///< track, MatcherParams::confirm_searches and recheck, report `tracking`)
+                ///< track, FollowParams::confirm_searches and the recheck, report `tracking`)
   tracking,     ///< standard ICP from the previous (predicted) pose
   interaction,  ///< the hand holds the object: one interaction template tracks both
   lost,         ///< the track was lost this frame and could not be re-initialised yet

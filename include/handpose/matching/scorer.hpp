@@ -8,6 +8,7 @@
 #include <limits>
 #include <memory>
 #include <span>
+#include <stdexcept>
 #include <vector>
 
 #include <Eigen/Core>
@@ -40,6 +41,22 @@ struct ScoreParams {
   std::size_t data_points = 800;
   /// [m] the score box's margin around the template's points
   double box_margin = 0.01;
+  /// Gestures (Algorithm 2) only. The data -> template term compares the gesture templates
+  /// on the same points: each counts the cluster points within the box, in the hand frame,
+  /// that spans all the gesture templates across x (the hand's width) and z (the palm normal),
+  /// and its own length in y (wrist to fingertips: the forearm beyond the wrist stays out).
+  /// Off, each template's own box: a narrower template leaves out, uncounted, cluster points
+  /// that a wider one has to cover, and wins on that alone. (In a grasping scene the object
+  /// lies within that width of the hand.)
+  bool shared_box = true;
+
+  /// @throws std::invalid_argument naming the field out of its domain
+  void validate() const {
+    if (data_points < 1)
+      throw std::invalid_argument("ScoreParams: data_points must be >= 1");
+    if (!(box_margin >= 0.0) || !std::isfinite(box_margin))
+      throw std::invalid_argument("ScoreParams: box_margin must be >= 0 and finite");
+  }
 };
 
 /// A template prepared for matching: downsampled, its reach from its centroid.

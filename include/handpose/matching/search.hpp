@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <numbers>
 #include <span>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -64,30 +65,62 @@ struct CandidateSet {
 
 /// The search policy's parameters.
 struct SearchParams {
-  StochasticIcpParams search{};  ///< the initialising search (paper: 50 x 10 + 30)
-  /// The tracking ICP of a template from a pose.
+  StochasticIcpParams stochastic{};  ///< the initialising search (paper: 50 x 10 + 30)
+  /// The tracking ICP of a template from a pose (gestures, Algorithm 2).
   IcpParams track{.max_iterations = 30, .tolerance = 1e-4, .max_correspondence_distance = 0.05};
-  /// A search around a known pose (a lost track's last good one) turns the template by at
-  /// most this [rad] ...
+  /// The tracking ICP in a grasping scene (Algorithm 3), where the hand and the object hide
+  /// parts of each other (and the table cuts both): pairs farther than 2 cm, and the farthest
+  /// fifth of the rest, are left out, so the hidden part of a template does not drag it. It
+  /// also polishes every search's fit there (the better of the two is kept).
+  IcpParams contact_track{.max_iterations = 30,
+                          .tolerance = 1e-4,
+                          .max_correspondence_distance = 0.02,
+                          .trim_fraction = 0.2};
+  /// [rad] a search around a known pose (a lost track's last good one) turns the template by
+  /// at most this ...
   double around_rotation = 30.0 * std::numbers::pi / 180.0;
   /// [m] ... and moves it by at most this standard deviation (or the search's, if smaller).
   double around_translation_sigma = 0.03;
-  /// Every search's fit is also polished by `track` from where it ended, the better kept.
-  bool polish = false;
-  std::uint64_t seed = 0;  ///< every search's seed derives from it, the frame and the template
-  int num_threads = 1;     ///< stochastic restarts in parallel; 0 = all cores
+
+  /// @throws std::invalid_argument naming the field out of its domain
+  void validate() const {
+    stochastic.validate();
+    track.validate();
+    contact_track.validate();
+    if (!(around_rotation >= 0.0) || !std::isfinite(around_rotation))
+      throw std::invalid_argument("SearchParams: around_rotation must be >= 0 and finite");
+    if (!(around_translation_sigma >= 0.0) || !std::isfinite(around_translation_sigma))
+      throw std::invalid_argument("SearchParams: around_translation_sigma must be >= 0 and finite");
+  }
 };
+
+/// What one frame's searches run with besides their parameters.
+struct SearchRun {
+  int frame = 0;           ///< salts every search's seed
+  std::uint64_t seed = 0;  ///< MatcherParams::seed
+  int num_threads = 1;     ///< stochastic restarts in parallel; 0 = all cores
+  /// A grasping scene: contact_track tracks, and polishes every search's fit.
+  bool contact = false;
+};
+
+/// The seed of template tpl's search on frame `frame` (salt: which kind of search).
+[[nodiscard]] constexpr std::uint64_t search_seed(std::uint64_t seed, int frame, std::size_t tpl,
+                                                  std::uint64_t salt) noexcept {
+  constexpr std::uint64_t frame_stride = 1000003u, template_stride = 7919u;  // primes
+  return splitmix64(seed ^ splitmix64(static_cast<std::uint64_t>(frame) * frame_stride +
+                                      tpl * template_stride + salt));
+}
 
 /// Registers templates onto the clusters of one frame (the frame's number salts the seeds).
 class Searcher {
  public:
-  Searcher(const SearchParams& params, const TemplateScorer& scorer, const FrameClusters& clusters,
-           int frame)
-      : p_(params), scorer_(scorer), clusters_(clusters), frame_(frame) {}
+  Searcher(const SearchParams& params, SearchRun run, const TemplateScorer& scorer,
+           const FrameClusters& clusters)
+      : p_(params), run_(run), scorer_(scorer), clusters_(clusters) {}
 
   /// Template tpl on cluster k by tracking ICP from `from`.
   [[nodiscard]] Candidate track(std::size_t tpl, int k, const Eigen::Isometry3d& from) const {
-    IcpParams ip = p_.track;
+    IcpParams ip = run_.contact ? p_.contact_track : p_.track;
     ip.num_threads = 1;
     const ClusterCloud& cc = clusters_.at(k);
     return scorer_.judge(tpl, cc, cc.icp_engine().run(scorer_[tpl].model, from, ip,
@@ -127,16 +160,15 @@ class Searcher {
 
  private:
   [[nodiscard]] StochasticIcpParams search_params(std::size_t tpl, std::uint64_t salt) const {
-    StochasticIcpParams sp = p_.search;
-    sp.seed = splitmix64(p_.seed ^ splitmix64(static_cast<std::uint64_t>(frame_) * 1000003u +
-                                              tpl * 7919u + salt));
-    sp.num_threads = p_.num_threads;
+    StochasticIcpParams sp = p_.stochastic;
+    sp.seed = search_seed(run_.seed, run_.frame, tpl, salt);
+    sp.num_threads = run_.num_threads;
     return sp;
   }
 
   [[nodiscard]] Candidate polished(std::size_t tpl, int k, const IcpResult& r) const {
     Candidate c = scorer_.judge(tpl, clusters_.at(k), r);
-    if (p_.polish && std::isfinite(c.score)) {
+    if (run_.contact && std::isfinite(c.score)) {
       Candidate p = track(tpl, k, c.T_camera_model);
       if (p.score < c.score)
         c = std::move(p);
@@ -154,9 +186,9 @@ class Searcher {
   }
 
   const SearchParams& p_;
+  SearchRun run_;
   const TemplateScorer& scorer_;
   const FrameClusters& clusters_;
-  int frame_;
 };
 
 }  // namespace handpose
