@@ -15,7 +15,7 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <handpose/detail/geodesic.hpp>
+#include <handpose/matching/geodesic.hpp>
 #include <handpose/segmentation.hpp>
 #include <support/scenes.hpp>
 

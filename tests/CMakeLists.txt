@@ -10,7 +10,6 @@ add_executable(handpose_tests
   cloud/concept_test.cpp
   search/kdtree_test.cpp
   search/nn_grid_test.cpp
-  search/geodesic_test.cpp
   registration/rigid_test.cpp
   registration/icp_test.cpp
   registration/stochastic_icp_test.cpp
@@ -20,6 +19,7 @@ add_executable(handpose_tests
   synth/hand_test.cpp
   synth/camera_test.cpp
   synth/templates_test.cpp
+  matching/geodesic_test.cpp
   matching/matcher_test.cpp
   matching/real_data_test.cpp
   matching/parts_test.cpp

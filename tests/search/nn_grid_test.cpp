@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The voxel grid behind ICP's correspondences (detail/nn_grid.hpp): every answer it gives is
+// The voxel grid behind ICP's correspondences (search/nn_grid.hpp): every answer it gives is
 // the exact nearest point, for its SIMD scan and its AVX2 scan alike.
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <vector>
 
-#include <handpose/detail/nn_grid.hpp>
+#include <handpose/search/nn_grid.hpp>
 #include <support/catch.hpp>
 #include <support/clouds.hpp>
 

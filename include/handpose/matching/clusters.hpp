@@ -16,7 +16,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <handpose/cloud/concept.hpp>
-#include <handpose/detail/geodesic.hpp>
+#include <handpose/matching/geodesic.hpp>
 #include <handpose/registration/icp.hpp>
 #include <handpose/search/kdtree.hpp>
 #include <handpose/segmentation/common.hpp>

@@ -17,7 +17,7 @@
 #include <handpose/cloud/concept.hpp>
 #include <handpose/core/status.hpp>
 #include <handpose/detail/math.hpp>
-#include <handpose/detail/nn_grid.hpp>
+#include <handpose/search/nn_grid.hpp>
 #include <handpose/detail/parallel.hpp>
 #include <handpose/registration/rigid.hpp>
 #include <handpose/search/kdtree.hpp>
@@ -118,12 +118,10 @@ struct ModelPoints {
   void sort_spatially() {
     if (local.size() < 2)
       return;
-    Eigen::Vector3d lo = local[0];
-    Eigen::Vector3d hi = local[0];
-    for (const auto& p : local) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
+    Eigen::AlignedBox3d box;
+    for (const auto& p : local)
+      box.extend(p);
+    const Eigen::Vector3d lo = box.min(), hi = box.max();
     const Eigen::Vector3d scale =
         1023.0 * (hi - lo).cwiseMax(Eigen::Vector3d::Constant(1e-12)).cwiseInverse();
     const auto spread = [](std::uint32_t v) {  // 10 bits -> every third bit of 30

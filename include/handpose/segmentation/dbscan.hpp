@@ -12,9 +12,10 @@
 #include <stdexcept>
 #include <vector>
 
+#include <handpose/detail/simd.hpp>
 #include <handpose/cloud/concept.hpp>
 #include <handpose/core/status.hpp>
-#include <handpose/detail/eps_grid.hpp>
+#include <handpose/segmentation/eps_grid.hpp>
 #include <handpose/detail/parallel.hpp>
 #include <handpose/segmentation/common.hpp>
 
@@ -93,7 +94,7 @@ class DisjointSets {
   /// test. f may unite sets; it returns the root the slots after a are tested against.
   template <class F>
   void for_each_apart(std::uint32_t first, std::uint32_t last, std::uint32_t root, F&& f) {
-    using u4 = std::uint32_t __attribute__((vector_size(16)));
+    using u4 = simd::u4;
     for (std::uint32_t a = first; a < last; a += lanes) {
       u4 p;
       std::memcpy(&p, parent_.data() + a, sizeof p);

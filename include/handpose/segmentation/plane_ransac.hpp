@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <numbers>
 #include <memory>
 #include <span>
 #include <utility>
@@ -20,6 +21,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
+#include <handpose/detail/simd.hpp>
 #include <handpose/cloud/concept.hpp>
 #include <handpose/core/random.hpp>
 #include <handpose/core/status.hpp>
@@ -236,8 +238,8 @@ void for_each_chunk(const PlaneInput<Cloud>& in, const Eigen::Vector3d& ref, int
                  });
 }
 
-using f4 = float __attribute__((vector_size(16)));  // GCC/Clang vector extensions
-using i4 = std::int32_t __attribute__((vector_size(16)));
+using simd::f4;
+using simd::i4;
 
 [[nodiscard]] inline f4 f4_load(const float* p) {
   f4 v;
@@ -717,7 +719,7 @@ PlaneFit plane_ransac(const PlaneInput<Cloud>& in, const PlaneRansacParams& p,
     const bool seen = std::any_of(planes.begin(), planes.end(), [&](const Eigen::Vector4d& q) {
       const double cosine = c.first.head<3>().dot(q.head<3>());
       const double offset = cosine >= 0.0 ? c.first[3] - q[3] : c.first[3] + q[3];
-      return std::abs(cosine) > std::cos(2.0 * 3.14159265358979323846 / 180.0) &&
+      return std::abs(cosine) > std::cos(2.0 * std::numbers::pi / 180.0) &&
              std::abs(offset) < 0.5 * thr;
     });
     if (!seen)

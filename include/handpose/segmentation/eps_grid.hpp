@@ -13,6 +13,8 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <handpose/detail/simd.hpp>
 #include <handpose/cloud/concept.hpp>
 
 namespace handpose::detail {
@@ -70,15 +72,12 @@ class EpsGrid {
   void build(const Cloud& cloud, std::span<const std::uint32_t> ids, double eps) {
     eps_ = eps;
     const std::size_t n = ids.size();
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-    Eigen::Vector3d hi = -lo;
-    for (const std::uint32_t id : ids) {
-      const Eigen::Vector3d p = point3d(cloud, id);
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
+    Eigen::AlignedBox3d box;
+    for (const std::uint32_t id : ids)
+      box.extend(point3d(cloud, id));
     if (n == 0)
-      lo = hi = Eigen::Vector3d::Zero();
+      box = Eigen::AlignedBox3d(Eigen::Vector3d::Zero());
+    const Eigen::Vector3d lo = box.min(), hi = box.max();
     // Slightly under eps / sqrt(3): rounding in the cell assignment cannot break the clique.
     const double extent = (hi - lo).maxCoeff();
     side_ = eps / std::sqrt(3.0) * (1.0 - 1e-9);
@@ -373,8 +372,8 @@ class EpsGrid {
     return (super * static_cast<std::uint64_t>(dims_[0]) + static_cast<std::uint64_t>(x)) * 4 +
            static_cast<std::uint64_t>((z & 1) * 2 + (y & 1));
   }
-  using f4 = float __attribute__((vector_size(16)));
-  using i4 = std::int32_t __attribute__((vector_size(16)));
+  using f4 = simd::f4;
+  using i4 = simd::i4;
   static constexpr int lanes = 4;
   // Float squared distances from (px, py, pz) to slots j .. j + 3.
   [[nodiscard]] f4 d2_lanes(std::uint32_t j, f4 px, f4 py, f4 pz) const {

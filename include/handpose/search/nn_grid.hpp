@@ -14,6 +14,8 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <handpose/detail/simd.hpp>
 #include <handpose/cloud/concept.hpp>
 
 // x86-64 builds for the baseline ISA also carry an AVX2 scan, chosen at run time.
@@ -27,18 +29,18 @@
 
 namespace handpose::detail {
 
-// GCC/Clang vector extensions: W float lanes (SSE2 or NEON for 4, AVX2 for 8).
+// W float lanes and their masks (detail/simd.hpp).
 template <int W>
 struct NnGridLanes;
 template <>
 struct NnGridLanes<4> {
-  using f = float __attribute__((vector_size(16)));
-  using i = std::int32_t __attribute__((vector_size(16)));
+  using f = simd::f4;
+  using i = simd::i4;
 };
 template <>
 struct NnGridLanes<8> {
-  using f = float __attribute__((vector_size(32)));
-  using i = std::int32_t __attribute__((vector_size(32)));
+  using f = simd::f8;
+  using i = simd::i8;
 };
 
 /// An exact bounded nearest-neighbour structure for the many queries of ICP: a dense voxel grid
@@ -91,13 +93,10 @@ class NnGrid {
     corners_ = {0, 0, 0};
     if (n == 0)
       return;
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-    Eigen::Vector3d hi = -lo;
-    for (const std::uint32_t id : ids) {
-      const Eigen::Vector3d p = point3d(cloud, id);
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
+    Eigen::AlignedBox3d box;
+    for (const std::uint32_t id : ids)
+      box.extend(point3d(cloud, id));
+    const Eigen::Vector3d lo = box.min(), hi = box.max();
     const Eigen::Vector3d extent = (hi - lo).cwiseMax(Eigen::Vector3d::Constant(1e-9));
     const double spacing = estimate_spacing(cloud, ids, lo, extent);
     double cell = std::max(spacing * cells_per_spacing, 1e-6 * extent.maxCoeff());

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The geodesic extremity behind a wide cluster's second front (detail/geodesic.hpp): the end
+// The geodesic extremity behind a wide cluster's second front (matching/geodesic.hpp): the end
 // of a surface farthest from a source along it, not the point farthest in a straight line
 // or nearest the camera.
 #include <vector>
 
-#include <handpose/detail/geodesic.hpp>
+#include <handpose/matching/geodesic.hpp>
 #include <support/catch.hpp>
 
 using handpose::detail::geodesic_extremity;
