@@ -217,9 +217,7 @@ inline IcpScratch& icp_scratch() {
 using Vector6 = Eigen::Matrix<double, 6, 1>;
 
 // Acceleration: steps count as aligned within 40 deg (Besl & McKay use 10 deg), and the factor
-// doubles up to 2^6. On the benchmark surface, stochastic ICP (50 x 10 + 30) recovers 98 of
-// 100 trials with 40 deg, 95 with 30 deg, 12 of 20 with 10 deg, 7 of 20 without acceleration
-// (benchmarks/stochastic_success).
+// doubles up to 2^6; why 40: benchmarks/README.md ("lab notes", stochastic_success).
 inline constexpr double accel_alignment = 0.6981;  // [rad]
 inline constexpr int accel_max_doublings = 6;
 
@@ -303,9 +301,9 @@ class IcpEngine {
     const double max_d = p.max_correspondence_distance;
     const float max_d2 = std::isfinite(max_d) ? static_cast<float>(max_d * max_d * (1.0 + 1e-6))
                                               : std::numeric_limits<float>::infinity();
-    // The helper threads are made once for the run and sleep between passes (spawned per
-    // pass, two threads took 12 ms on a 3,000-point model against 10 ms on one); a model of
-    // a few blocks runs on this thread. The result is the same for every thread count.
+    // The helper threads are made once for the run and sleep between passes (threads spawned
+    // per pass cost more than they save); a model of a few blocks runs on this thread. The
+    // result is the same for every thread count.
     ThreadTeam team(n >= parallel_min_points ? worker_count(p.num_threads) : 1);
     Eigen::Isometry3d T = initial;
     double previous_rmse = std::numeric_limits<double>::quiet_NaN();

@@ -35,14 +35,12 @@ struct StochasticIcpParams {
   /// [m] as in IcpParams; also caps a missing correspondence's contribution to the score.
   double max_correspondence_distance = std::numeric_limits<double>::infinity();
   /// Restarts register a subsample of at most this many model points (coarse to fine); the
-  /// refinement uses every point. 0 = every point everywhere (the paper exactly). On the
-  /// benchmark surface 250 recovers 97 and 99 of two sets of 100 trials, 300 100 and 99, 200 96.
+  /// refinement uses every point. 0 = every point everywhere (the paper exactly).
   std::size_t restart_model_points = 250;
   double motion_tolerance = 1e-5;  ///< [m] as in IcpParams
   /// Screening: all restarts run screen_iterations, and only the keep_restarts closest to the
   /// data go on to restart_iterations (hopeless ones are dropped early). 0 = keep every one,
-  /// the default: on the benchmark surface keeping 15 after 3 iterations saves about a third
-  /// of the time but recovers 96 of 100 trials instead of 98.
+  /// the default: screening saves time and loses a few recoveries (benchmarks/README.md).
   int keep_restarts = 0;
   int screen_iterations = 3;
   /// Accelerated ICP in restarts and refinement (see IcpParams::acceleration): point-to-point

@@ -335,8 +335,7 @@ class NnGrid {
   }
 
   // Cells are this many typical spacings wide; a wide query may visit this many blocks.
-  // (Larger cells scan more points per query but leave fewer queries to the rows of cells:
-  // on the benchmark surface 3.0 -> 4.5 took ICP from 3.6x to 4.1x the plain loop.)
+  // (Larger cells scan more points per query but leave fewer queries to the rows of cells.)
   static constexpr double cells_per_spacing = 4.5;
   // A bound within max_ring blocks (and 2 seed_ring) is searched directly; otherwise the search
   // grows a cube up to seed_ring blocks; beyond that the kd-tree answers.

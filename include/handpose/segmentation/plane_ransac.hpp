@@ -618,8 +618,7 @@ PlaneFit plane_ransac(const PlaneInput<Cloud>& in, const PlaneRansacParams& p,
       h.valid = true;
     }
     // Threads are spawned per batch: worth it only for a batch of real work (scoring on every
-    // point), not for 16 hypotheses on 4,096 points (a few microseconds: with two threads the
-    // 1,000-iteration fit took 8.5 ms against 2.9 ms on one).
+    // point), not for 16 hypotheses on 4,096 points (benchmarks/README.md, "lab notes").
     const int score_threads =
         static_cast<double>(count) * static_cast<double>(scored) >= parallel_min_work
             ? p.num_threads

@@ -113,8 +113,8 @@ struct DepthFrame {
 namespace detail {
 
 /// Standard normal deviates from 32 random bits: the quantile function on 1024 knots,
-/// interpolated linearly (tails cut at |z| ~ 3.7) and scaled to unit variance. Two orders of
-/// magnitude cheaper than Box-Muller, which is what a VGA frame per 15 ms needs.
+/// interpolated linearly (tails cut at |z| ~ 3.7) and scaled to unit variance: far cheaper
+/// than Box-Muller, for a VGA frame's 307,200 draws.
 class GaussianTable {
  public:
   GaussianTable() {
