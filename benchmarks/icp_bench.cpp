@@ -24,13 +24,16 @@ void report_error(benchmark::State& state, const Eigen::Isometry3d& T) {
   state.counters["trans_err_mm"] = e.translation_m * 1e3;
 }
 
-// handpose::icp, 30 fixed iterations (tolerance 0), one thread.
+// handpose::icp, 30 fixed iterations (tolerance 0), one thread; its scratch kept from call to
+// call, as a loop over frames keeps it.
 void BM_Icp30(benchmark::State& state) {
   const auto& d = data();
   Eigen::Isometry3d T;
+  handpose::IcpScratch scratch;
   for (auto _ : state) {
     const handpose::KdTree tree(d.data);
-    const auto r = handpose::icp(d.model, tree, {.max_iterations = 30, .tolerance = 0.0});
+    const auto r = handpose::icp(d.model, tree, {.max_iterations = 30, .tolerance = 0.0},
+                                 Eigen::Isometry3d::Identity(), scratch);
     T = r.T_target_source;
     benchmark::DoNotOptimize(T);
   }
@@ -44,9 +47,10 @@ void BM_IcpDefaults(benchmark::State& state) {
   const auto& d = data();
   Eigen::Isometry3d T;
   int iterations = 0;
+  handpose::IcpScratch scratch;
   for (auto _ : state) {
     const handpose::KdTree tree(d.data);
-    const auto r = handpose::icp(d.model, tree);
+    const auto r = handpose::icp(d.model, tree, {}, Eigen::Isometry3d::Identity(), scratch);
     T = r.T_target_source;
     iterations = r.iterations;
   }
@@ -81,14 +85,15 @@ void BM_PlainNanoflann30(benchmark::State& state) {
 BENCHMARK(BM_PlainNanoflann30)->Unit(benchmark::kMillisecond);
 
 // The paper's stochastic ICP, 50 x 10 + 30, with the library's defaults (coarse restarts,
-// acceleration), on arg(0) threads.
+// acceleration), on arg(0) threads; its scratch kept from call to call.
 void BM_StochasticIcp(benchmark::State& state) {
   const auto d = bench::stochastic_trial(7, 60.0 * std::numbers::pi / 180);
   Eigen::Isometry3d T;
+  handpose::IcpScratch scratch;
   for (auto _ : state) {
     const handpose::KdTree tree(d.data);
     const auto r = handpose::stochastic_icp(
-        d.model, tree, {.seed = 1, .num_threads = static_cast<int>(state.range(0))});
+        d.model, tree, {.seed = 1, .num_threads = static_cast<int>(state.range(0))}, scratch);
     T = r.T_target_source;
     benchmark::DoNotOptimize(T);
   }
@@ -101,13 +106,15 @@ BENCHMARK(BM_StochasticIcp)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseR
 // The same with the paper's exact recipe: every model point in every restart, plain ICP.
 void BM_StochasticIcpPaperExact(benchmark::State& state) {
   const auto d = bench::stochastic_trial(7, 60.0 * std::numbers::pi / 180);
+  handpose::IcpScratch scratch;
   for (auto _ : state) {
     const handpose::KdTree tree(d.data);
     const auto r = handpose::stochastic_icp(d.model, tree,
                                             {.seed = 1,
                                              .num_threads = static_cast<int>(state.range(0)),
                                              .restart_model_points = 0,
-                                             .acceleration = false});
+                                             .acceleration = false},
+                                            scratch);
     benchmark::DoNotOptimize(r);
   }
 }

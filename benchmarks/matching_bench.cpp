@@ -11,6 +11,8 @@
 #include <handpose/matching.hpp>
 #include <handpose/synth.hpp>
 
+#include "common/clock.hpp"
+
 namespace {
 
 namespace hs = handpose::synth;
@@ -36,6 +38,7 @@ const Data& data() {
 
 handpose::EstimatorParams params(int threads) {
   handpose::EstimatorParams p;
+  p.clock = handpose::examples::steady_ms;  // the stage times it reports
   p.matcher.mode = handpose::MatchMode::gestures;
   p.matcher.num_threads = threads;
   p.matcher.seed = 1;

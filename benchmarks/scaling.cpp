@@ -252,11 +252,12 @@ int main(int argc, char** argv) {
         auto d = std::make_shared<ht::SurfacePair>(ht::hand_pair(1, 0.1745, 0.02, nm, nt));
         n = static_cast<double>(model_axis ? nm : nt);
         input_mb = static_cast<double>(nm + nt) * 12.0 / (1 << 20);
-        return std::function<void()>([d] {
+        auto scratch = std::make_shared<handpose::IcpScratch>();  // kept from run to run
+        return std::function<void()>([d, scratch] {
           const handpose::KdTree tree(d->data);
           handpose::IcpParams p;
           p.tolerance = 0.0;
-          (void)handpose::icp(d->model, tree, p);
+          (void)handpose::icp(d->model, tree, p, Eigen::Isometry3d::Identity(), *scratch);
         });
       };
     };

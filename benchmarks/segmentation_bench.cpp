@@ -189,8 +189,8 @@ void BM_PlainNanoflannDbscan(benchmark::State& state) {
     std::vector<std::pair<std::uint32_t, float>> found;
     const auto region = [&](std::size_t i) {
       found.clear();
-      handpose::detail::CollectWithin<float> r(static_cast<float>(eps * eps) * (1.0f + 1e-6f),
-                                               found);
+      handpose::detail::CollectWithin<float, std::pair<std::uint32_t, float>> r(
+          static_cast<float>(eps * eps) * (1.0f + 1e-6f), found);
       tree.tree.findNeighbors(r, pts[i].data(), handpose::detail::nanoflann_search_params());
     };
     std::vector<std::int32_t> label(pts.size(), -2);  // -2 unvisited, -1 noise

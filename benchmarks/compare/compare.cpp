@@ -63,11 +63,12 @@ class HandposeIcp final : public IcpSession {
     p.tolerance = 0.0;  // every iteration
     p.max_correspondence_distance = max_distance_;
     p.num_threads = g_threads;
-    const auto r = handpose::icp(*model_, tree_, p, initial);
+    const auto r = handpose::icp(*model_, tree_, p, initial, scratch_);
     return {r.T_target_source, r.rmse, r.fitness};
   }
 
  private:
+  handpose::IcpScratch scratch_;  // kept from run to run, as a loop over frames keeps it
   const Cloud* model_;
   handpose::KdTree<Cloud> tree_;
   double max_distance_;

@@ -13,6 +13,8 @@
 #include <handpose/matching.hpp>
 #include <handpose/synth.hpp>
 
+#include "clock.hpp"
+
 namespace handpose::examples {
 
 [[nodiscard]] inline bool is_grasping(const std::string& sequence) {
@@ -35,6 +37,7 @@ namespace handpose::examples {
 [[nodiscard]] inline EstimatorParams estimator_params_for(const std::string& sequence,
                                                           std::uint64_t seed, int threads) {
   EstimatorParams ep;
+  ep.clock = steady_ms;
   ep.matcher.num_threads = threads;
   ep.matcher.seed = seed;
   ep.matcher.mode = is_grasping(sequence) ? MatchMode::grasping : MatchMode::gestures;

@@ -607,3 +607,26 @@ TEST_CASE("process(cloud, stamp): the 30 Hz stamps give what frames without a st
     CHECK(a->score == b->score);
   }
 }
+
+namespace {
+double fake_ms = 0.0;
+double ticking_clock() { return fake_ms += 1.0; }  // 1 ms a reading
+}  // namespace
+
+TEST_CASE("stage timings come from the caller's clock: one reading before and after each stage",
+          "[matching]") {
+  const auto seq = hs::make_sequence("static", {.seed = 1});
+  const auto frame = seq.render(0);
+  HandPoseEstimator untimed(only({"palm"}), gesture_params());
+  const auto& a = untimed.process(frame.points).timings_ms;
+  CHECK(a.planes == 0.0);
+  CHECK(a.total == 0.0);
+  EstimatorParams p = gesture_params();
+  p.clock = ticking_clock;
+  HandPoseEstimator timed(only({"palm"}), p);
+  const auto& b = timed.process(frame.points).timings_ms;
+  CHECK(b.planes == 1.0);
+  CHECK(b.clusters == 1.0);
+  CHECK(b.matching == 1.0);
+  CHECK(b.total == 3.0);
+}

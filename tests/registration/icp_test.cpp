@@ -296,11 +296,11 @@ TEST_CASE("rmse and model probabilities follow the paper", "[icp]") {
   CHECK_THROWS_AS(handpose::model_probabilities(bad), std::invalid_argument);
 }
 
-TEST_CASE("IcpEngine::any_within agrees with brute force, near the data and far from it", "[icp]") {
+TEST_CASE("IcpTarget::any_within agrees with brute force, near the data and far from it", "[icp]") {
   // Near queries are answered by the grid, far ones (the ball too wide for it) by the kd-tree.
   const SurfacePair s = hand_pair(3, 10 * deg, 0.02, 500, 5000);
   const KdTree tree(s.data);
-  const handpose::detail::IcpEngine<std::decay_t<decltype(s.data)>> engine(tree);
+  const handpose::IcpTarget engine(tree);
   handpose::Rng rng(11);
   std::size_t near = 0, far = 0;
   for (int q = 0; q < 2000; ++q) {
@@ -319,4 +319,51 @@ TEST_CASE("IcpEngine::any_within agrees with brute force, near the data and far 
   }
   CHECK(near > 100);
   CHECK(far > 100);
+}
+
+TEST_CASE("IcpTarget: a prepared target and model give icp()'s result, and reused memory "
+          "changes nothing", "[icp]") {
+  const SurfacePair s = hand_pair(5, 12 * deg, 0.02, 800, 6000);
+  const SurfacePair other = hand_pair(6, 8 * deg, 0.01, 300, 2000);
+  const KdTree tree(s.data);
+  const KdTree other_tree(other.data);
+  const handpose::IcpParams params{.max_iterations = 40, .max_correspondence_distance = 0.05};
+  const auto plain = handpose::icp(s.model, tree, params);
+  REQUIRE(plain.ok());
+  // The same through a target and a model made once.
+  const handpose::IcpTarget target(tree);
+  const auto model = handpose::IcpModel::from(s.model);
+  handpose::IcpWorkspace ws;
+  const auto prepared = handpose::icp(model, target, params, Eigen::Isometry3d::Identity(), ws);
+  CHECK(prepared.T_target_source.isApprox(plain.T_target_source, 0.0));
+  CHECK(prepared.rmse == plain.rmse);
+  CHECK(prepared.iterations == plain.iterations);
+  // A scratch that served another (smaller) cloud first: its grid memory is reused.
+  handpose::IcpScratch scratch;
+  (void)handpose::icp(other.model, other_tree, params, Eigen::Isometry3d::Identity(), scratch);
+  const auto reused = handpose::icp(s.model, tree, params, Eigen::Isometry3d::Identity(), scratch);
+  CHECK(reused.T_target_source.isApprox(plain.T_target_source, 0.0));
+  CHECK(reused.rmse == plain.rmse);
+  // A target built into a released target's memory.
+  handpose::IcpTarget first(other_tree);
+  const handpose::IcpTarget second(tree, std::move(first).release());
+  const auto again = handpose::icp(model, second, params, Eigen::Isometry3d::Identity(), ws);
+  CHECK(again.T_target_source.isApprox(plain.T_target_source, 0.0));
+  CHECK(again.fitness == plain.fitness);
+  // The stochastic search over a prepared target equals the one over the tree.
+  const handpose::StochasticIcpParams sp{.restarts = 8, .seed = 3};
+  const auto by_tree = handpose::stochastic_icp(s.model, tree, sp);
+  const auto by_target = handpose::stochastic_icp(model, target, sp);
+  CHECK(by_target.T_target_source.isApprox(by_tree.T_target_source, 0.0));
+  CHECK(by_target.best_restart == by_tree.best_restart);
+  const auto by_scratch = handpose::stochastic_icp(s.model, tree, sp, scratch);
+  CHECK(by_scratch.T_target_source.isApprox(by_tree.T_target_source, 0.0));
+  const auto around_tree = handpose::stochastic_icp(s.model, tree, sp, plain.T_target_source);
+  const auto around_scratch =
+      handpose::stochastic_icp(s.model, tree, sp, plain.T_target_source, scratch);
+  CHECK(around_scratch.T_target_source.isApprox(around_tree.T_target_source, 0.0));
+  // Parameters are still checked.
+  CHECK_THROWS_AS(handpose::icp(model, target, {.max_iterations = -1},
+                                Eigen::Isometry3d::Identity(), ws),
+                  std::invalid_argument);
 }

@@ -48,22 +48,22 @@ class BoundedNearest {
   bool found_ = false;
 };
 
-/// Every point strictly closer than a squared bound, unsorted.
-template <class Distance>
+/// Every point strictly closer than a squared bound, unsorted, appended to `out` as an Out
+/// made of (the tree's slot, the squared distance in the tree's scalar).
+template <class Distance, class Out>
 class CollectWithin {
  public:
   using DistanceType = Distance;
   using IndexType = std::uint32_t;
 
-  CollectWithin(Distance bound_squared, std::vector<std::pair<IndexType, Distance>>& out)
-      : bound_(bound_squared), out_(&out) {}
+  CollectWithin(Distance bound_squared, std::vector<Out>& out) : bound_(bound_squared), out_(&out) {}
 
   [[nodiscard]] std::size_t size() const { return out_->size(); }
   [[nodiscard]] bool full() const { return true; }
   [[nodiscard]] bool empty() const { return out_->empty(); }
   bool addPoint(Distance dist, IndexType index) {  // NOLINT(readability-identifier-naming)
     if (dist < bound_)
-      out_->emplace_back(index, dist);
+      out_->push_back(Out{index, dist});
     return true;
   }
   [[nodiscard]] Distance worstDist() const { return bound_; }  // NOLINT
@@ -71,7 +71,7 @@ class CollectWithin {
 
  private:
   Distance bound_;
-  std::vector<std::pair<IndexType, Distance>>* out_;
+  std::vector<Out>* out_;
 };
 
 }  // namespace handpose::detail

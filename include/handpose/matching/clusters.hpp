@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -17,7 +18,7 @@
 #include <Eigen/Geometry>
 #include <handpose/cloud/concept.hpp>
 #include <handpose/matching/geodesic.hpp>
-#include <handpose/registration/icp.hpp>
+#include <handpose/registration/icp_target.hpp>
 #include <handpose/search/kdtree.hpp>
 #include <handpose/segmentation/common.hpp>
 
@@ -74,6 +75,9 @@ struct ClusterCloud {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< [m]
   double extent = 0.0;  ///< [m] the longest side of its axis-aligned box
   std::unique_ptr<KdTree<std::vector<Eigen::Vector3f>>> tree;
+  /// ICP's target over the tree, shared by every ICP run, search and placement test on this
+  /// cluster in the frame.
+  std::optional<IcpTarget<std::vector<Eigen::Vector3f>>> target;
 
   /// Sets centroid and extent from the points (at least one).
   void measure() {
@@ -86,16 +90,6 @@ struct ClusterCloud {
     centroid /= static_cast<double>(points.size());
     extent = box.sizes().maxCoeff();
   }
-  /// ICP's search structure over the tree, made at the first use and shared by every ICP run
-  /// and placement test on this cluster in the frame (the matcher's own thread only).
-  [[nodiscard]] const detail::IcpEngine<std::vector<Eigen::Vector3f>>& icp_engine() const {
-    if (!engine_)
-      engine_ = std::make_unique<detail::IcpEngine<std::vector<Eigen::Vector3f>>>(*tree);
-    return *engine_;
-  }
-
- private:
-  mutable std::unique_ptr<detail::IcpEngine<std::vector<Eigen::Vector3f>>> engine_;
 };
 
 /// The clusters of one frame that can be a hand or an object (ClusterParams), and on a frame
@@ -125,7 +119,7 @@ class FrameClusters {
       }
     }
     for (auto& cc : clusters_)
-      cc.tree = std::make_unique<KdTree<std::vector<Eigen::Vector3f>>>(cc.points);
+      index(cc);
   }
 
   /// Once a frame, before its first new search: each wide cluster's second front, around the
@@ -146,8 +140,7 @@ class FrameClusters {
         add_front(l, end);
     }
     for (std::size_t j = before; j < clusters_.size(); ++j)
-      clusters_[j].tree =
-          std::make_unique<KdTree<std::vector<Eigen::Vector3f>>>(clusters_[j].points);
+      index(clusters_[j]);
   }
 
   [[nodiscard]] const ClusterParams& params() const noexcept { return p_; }
@@ -192,7 +185,7 @@ class FrameClusters {
       std::size_t count = 0;
       samples = 0;
       for (std::size_t i = 0; i < model.size(); i += stride, ++samples) {
-        if (clusters_[k].icp_engine().any_within(T * model[i].cast<double>(), p_.hold_distance))
+        if (clusters_[k].target->any_within(T * model[i].cast<double>(), p_.hold_distance))
           ++count;
       }
       if (count > best_count) {
@@ -259,13 +252,27 @@ class FrameClusters {
     return dc < db || (dc == db && c.points.size() > b.points.size());
   }
 
-  // The last frame's point buffers are kept for this one's clusters (a fresh page costs more
-  // than the copy into it).
+  // The last frame's point buffers and target grids are kept for this one's clusters (a
+  // fresh page costs more than the copy into it).
   void recycle() {
-    for (auto& cc : clusters_)
+    for (auto& cc : clusters_) {
       spare_points_.push_back(std::move(cc.points));
+      if (cc.target)
+        spare_targets_.push_back(std::move(*cc.target).release());
+    }
     clusters_.clear();
     cluster_count_ = 0;
+  }
+
+  // The cluster's kd-tree and ICP target (its points no longer move).
+  void index(ClusterCloud& cc) {
+    cc.tree = std::make_unique<KdTree<std::vector<Eigen::Vector3f>>>(cc.points);
+    IcpTargetMemory memory;
+    if (!spare_targets_.empty()) {
+      memory = std::move(spare_targets_.back());
+      spare_targets_.pop_back();
+    }
+    cc.target.emplace(*cc.tree, std::move(memory));
   }
 
   // An empty point buffer, one of the last frame's when there is one.
@@ -337,6 +344,7 @@ class FrameClusters {
   ClusterParams p_;
   std::vector<ClusterCloud> clusters_;
   std::vector<std::vector<Eigen::Vector3f>> spare_points_;  // buffers of past clusters
+  std::vector<IcpTargetMemory> spare_targets_;              // grids of past clusters
   std::vector<std::uint8_t> wanted_;                        // collect()'s, by label
   std::vector<ClusterCloud> all_;                           // collect()'s clusters by label
   bool crop_ = false;              // this frame's clusters may hold a hand before a body

@@ -3,7 +3,6 @@
 #pragma once
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <span>
@@ -18,6 +17,10 @@
 #include <handpose/segmentation/remove_planes.hpp>
 
 namespace handpose {
+
+/// A monotonic clock [ms], read to time a frame's stages (FrameResult::timings_ms): the
+/// library reads no clock of its own.
+using StageClock = double (*)();
 
 /// Parameters of HandPoseEstimator: the three stages of a frame.
 struct EstimatorParams {
@@ -41,6 +44,8 @@ struct EstimatorParams {
   double noise_reference_depth = 2.0;
   /// The frame's median depth is taken over at most this many finite points, at a fixed stride.
   std::size_t noise_samples = 1024;
+  /// A clock to time the stages with (FrameResult::timings_ms); null: the timings stay 0.
+  StageClock clock = nullptr;
 
   /// @throws std::invalid_argument naming the stage and the field out of its domain
   void validate() const {
@@ -88,11 +93,8 @@ class HandPoseEstimator {
   const FrameResult& process(const Cloud& cloud, double stamp_s) {
     if (!std::isfinite(stamp_s))
       throw std::invalid_argument("HandPoseEstimator::process: stamp_s must be finite");
-    using clock = std::chrono::steady_clock;
-    const auto ms = [](clock::time_point a, clock::time_point b) {
-      return std::chrono::duration<double, std::milli>(b - a).count();
-    };
-    const auto t0 = clock::now();
+    const auto now = [this] { return p_.clock != nullptr ? p_.clock() : 0.0; };
+    const double t0 = now();
     const double s = noise_scale(cloud);
     RemovePlanesParams planes = p_.planes;
     planes.ransac.distance_threshold *= s;
@@ -100,15 +102,15 @@ class HandPoseEstimator {
     DbscanParams clusters = p_.clusters;
     clusters.eps *= s;
     const PlaneRemoval& background = remove_planes(cloud, planes, planes_);
-    const auto t1 = clock::now();
+    const double t1 = now();
     clusters_ = background.remaining.empty()
                     ? Clustering{}
                     : cluster_dbscan(cloud, background.remaining, clusters, workspace_);
-    const auto t2 = clock::now();
+    const double t2 = now();
     matcher_.update(cloud, background.remaining, clusters_, result_, stamp_s,
                     !background.planes.empty());
-    const auto t3 = clock::now();
-    result_.timings_ms = {ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t0, t3)};
+    const double t3 = now();
+    result_.timings_ms = {t1 - t0, t2 - t1, t3 - t2, t3 - t0};
     return result_;
   }
 

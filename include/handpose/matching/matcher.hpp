@@ -85,7 +85,7 @@ class PoseMatcher {
     clusters_.gather(cloud, indices, c, !background_removed && p_.clusters.crop_extent > 0.0);
     out.cluster_count = clusters_.cluster_count();
     const Searcher search(p_.search, {frame_, p_.seed, p_.num_threads, grasping_}, scorer_,
-                          clusters_);
+                          clusters_, icp_workspace_);
     const LossTest loss(p_.loss, !grasping_, set_);
     Follower follower(follow_, p_.label, recheck_, clusters_, search, loss, stamp_s, scores_);
     MatchFrame frame{set_, clusters_, search, loss, follower, follow_.predict, stamp_s};
@@ -175,7 +175,8 @@ class PoseMatcher {
   FollowParams follow_;     // p_.follow, as the algorithm runs it
   RecheckParams recheck_;   // p_.recheck, as the algorithm runs it
   Tracker tracker_;
-  std::vector<double> scores_;  // the label hysteresis' buffer
+  std::vector<double> scores_;   // the label hysteresis' buffer
+  IcpWorkspace icp_workspace_;  // the tracking ICP's
   int frame_ = 0;
 };
 

@@ -62,7 +62,7 @@ struct Track {
   int cluster = -1;                   ///< the cluster (Clustering id) it was matched to
 };
 
-/// Per-stage wall times of a frame [ms].
+/// Per-stage times of a frame [ms], by EstimatorParams::clock (0 without one).
 struct StageTimings {
   double planes = 0.0, clusters = 0.0, matching = 0.0, total = 0.0;
 };

@@ -70,7 +70,7 @@ struct PreparedTemplate {
   /// Over `cloud`, in the model's frame: the score's data -> template distances are found
   /// there (rigid motions keep distances), so no tree is built per frame.
   std::unique_ptr<KdTree<std::vector<Eigen::Vector3f>>> tree;
-  detail::ModelPoints model;  ///< `cloud` as ICP takes it (centred, in Morton order), made once
+  IcpModel model;  ///< `cloud` as ICP takes it (centred, in Morton order), made once
 };
 
 /// The set's templates prepared once, and the scores of their fits to a frame's clusters.

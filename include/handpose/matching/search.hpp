@@ -114,22 +114,22 @@ struct SearchRun {
 /// Registers templates onto the clusters of one frame (the frame's number salts the seeds).
 class Searcher {
  public:
+  /// `workspace`: the tracking ICP's scratch (the caller's thread's), reused run after run.
   Searcher(const SearchParams& params, SearchRun run, const TemplateScorer& scorer,
-           const FrameClusters& clusters)
-      : p_(params), run_(run), scorer_(scorer), clusters_(clusters) {}
+           const FrameClusters& clusters, IcpWorkspace& workspace)
+      : p_(params), run_(run), scorer_(scorer), clusters_(clusters), ws_(workspace) {}
 
   /// Template tpl on cluster k by tracking ICP from `from`.
   [[nodiscard]] Candidate track(std::size_t tpl, int k, const Eigen::Isometry3d& from) const {
     IcpParams ip = run_.contact ? p_.contact_track : p_.track;
     ip.num_threads = 1;
     const ClusterCloud& cc = clusters_.at(k);
-    return scorer_.judge(tpl, cc, cc.icp_engine().run(scorer_[tpl].model, from, ip,
-                                                      detail::icp_scratch().ws));
+    return scorer_.judge(tpl, cc, cc.target->align(scorer_[tpl].model, from, ip, ws_));
   }
   /// Template tpl on cluster k by the full stochastic search.
   [[nodiscard]] Candidate search(std::size_t tpl, int k) const {
     StochasticIcpParams sp = search_params(tpl, 0);
-    return polished(tpl, k, stochastic_icp(scorer_[tpl].cloud, *clusters_.at(k).tree, sp));
+    return polished(tpl, k, stochastic_icp(scorer_[tpl].model, *clusters_.at(k).target, sp));
   }
   /// Template tpl on cluster k by a stochastic search around `prior`.
   [[nodiscard]] Candidate search_around(std::size_t tpl, int k,
@@ -137,7 +137,7 @@ class Searcher {
     StochasticIcpParams sp = search_params(tpl, 1);
     sp.max_rotation = p_.around_rotation;
     sp.translation_sigma = std::min(sp.translation_sigma, p_.around_translation_sigma);
-    return polished(tpl, k, stochastic_icp(scorer_[tpl].cloud, *clusters_.at(k).tree, sp, prior));
+    return polished(tpl, k, stochastic_icp(scorer_[tpl].model, *clusters_.at(k).target, sp, prior));
   }
 
   /// `track` of every template of `tpls`.
@@ -189,6 +189,7 @@ class Searcher {
   SearchRun run_;
   const TemplateScorer& scorer_;
   const FrameClusters& clusters_;
+  IcpWorkspace& ws_;
 };
 
 }  // namespace handpose

@@ -9,6 +9,7 @@
 #include <limits>
 #include <numbers>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -100,30 +101,27 @@ namespace detail {
   return std::sqrt(f * r.rmse * r.rmse + (1.0 - f) * max_d * max_d);
 }
 
-template <point_cloud Model, point_cloud Data>
-IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
+template <point_cloud Data>
+IcpResult stochastic_icp_impl(const IcpModel& full, const IcpTarget<Data>& target,
                               const StochasticIcpParams& params, const Eigen::Isometry3d* prior) {
   params.validate();
-  IcpEngine<Data> engine(data);
-  engine.prefer_tree_for_far_points();
-  const ModelPoints full = ModelPoints::from(model);
   IcpResult failed;
   failed.skipped_nonfinite = full.skipped_nonfinite;
-  if (full.local.size() < 3 || data.indexed_count() < 3)
+  if (full.local.size() < 3 || target.tree().indexed_count() < 3)
     return failed;
 
   const std::size_t cap = params.restart_model_points;
   const std::size_t stride =
       cap > 0 && full.local.size() > cap ? (full.local.size() + cap - 1) / cap : 1;
-  const ModelPoints coarse = stride > 1 ? full.every(stride) : ModelPoints{};
-  const ModelPoints& restart_model = stride > 1 ? coarse : full;
+  const IcpModel coarse = stride > 1 ? full.every(stride) : IcpModel{};
+  const IcpModel& restart_model = stride > 1 ? coarse : full;
 
   // Centre of the restarts: the model's centroid placed on the data's centroid (no prior) or
   // where the prior puts it; rotations are drawn about that centroid.
   const Eigen::Matrix3d R0 =
       prior ? Eigen::Matrix3d(prior->linear()) : Eigen::Matrix3d(Eigen::Matrix3d::Identity());
   const Eigen::Vector3d c0 =
-      prior ? Eigen::Vector3d(*prior * full.centroid) : engine.data_centroid();
+      prior ? Eigen::Vector3d(*prior * full.centroid) : target.data_centroid();
 
   const auto restarts = static_cast<std::size_t>(params.restarts);
   std::vector<IcpResult> results(restarts);
@@ -149,7 +147,7 @@ IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
           Eigen::Isometry3d T0 = Eigen::Isometry3d::Identity();
           T0.linear() = Rr * R0;
           T0.translation() = c0 + s - T0.linear() * full.centroid;
-          results[r] = engine.run(restart_model, T0, first_params, ws);
+          results[r] = target.align(restart_model, T0, first_params, ws, FarQueries::tree);
         }
       });
   if (screening) {
@@ -172,7 +170,8 @@ IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
                        const std::size_t r = order[k];
                        if (results[r].status != Status::ok)
                          continue;
-                       results[r] = engine.run(restart_model, results[r].T_target_source, rest, ws);
+                       results[r] = target.align(restart_model, results[r].T_target_source, rest, ws,
+                                                FarQueries::tree);
                      }
                    });
   }
@@ -193,9 +192,20 @@ IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
   IcpParams refine = params.icp_params(params.refine_iterations);
   refine.num_threads = params.num_threads;
   IcpWorkspace ws;
-  IcpResult out = engine.run(full, results[best].T_target_source, refine, ws);
+  IcpResult out = target.align(full, results[best].T_target_source, refine, ws, FarQueries::tree);
   out.best_restart = static_cast<int>(best);
   return out;
+}
+
+template <point_cloud Model, point_cloud Data>
+IcpResult stochastic_icp_scratch(const Model& model, const KdTree<Data>& data,
+                                 const StochasticIcpParams& params, const Eigen::Isometry3d* prior,
+                                 IcpScratch& scratch) {
+  scratch.model.assign(model);
+  IcpTarget<Data> target(data, std::move(scratch.target));
+  const IcpResult r = stochastic_icp_impl(scratch.model, target, params, prior);
+  scratch.target = std::move(target).release();
+  return r;
 }
 
 }  // namespace detail
@@ -216,7 +226,8 @@ IcpResult stochastic_icp_impl(const Model& model, const KdTree<Data>& data,
 template <point_cloud Model, point_cloud Data>
 [[nodiscard]] IcpResult stochastic_icp(const Model& model, const KdTree<Data>& data,
                                        const StochasticIcpParams& params = {}) {
-  return detail::stochastic_icp_impl(model, data, params, nullptr);
+  const IcpTarget<Data> target(data);
+  return detail::stochastic_icp_impl(IcpModel::from(model), target, params, nullptr);
 }
 
 /// Stochastic ICP around a prior pose (model -> data): restarts rotate within
@@ -226,7 +237,40 @@ template <point_cloud Model, point_cloud Data>
 [[nodiscard]] IcpResult stochastic_icp(const Model& model, const KdTree<Data>& data,
                                        const StochasticIcpParams& params,
                                        const Eigen::Isometry3d& prior) {
-  return detail::stochastic_icp_impl(model, data, params, &prior);
+  const IcpTarget<Data> target(data);
+  return detail::stochastic_icp_impl(IcpModel::from(model), target, params, &prior);
+}
+
+/// stochastic_icp() with its memory in `scratch` (the model's copy and the target's grid),
+/// reused from call to call (one per thread).
+template <point_cloud Model, point_cloud Data>
+[[nodiscard]] IcpResult stochastic_icp(const Model& model, const KdTree<Data>& data,
+                                       const StochasticIcpParams& params, IcpScratch& scratch) {
+  return detail::stochastic_icp_scratch(model, data, params, nullptr, scratch);
+}
+
+/// stochastic_icp() around a prior pose, with its memory in `scratch`.
+template <point_cloud Model, point_cloud Data>
+[[nodiscard]] IcpResult stochastic_icp(const Model& model, const KdTree<Data>& data,
+                                       const StochasticIcpParams& params,
+                                       const Eigen::Isometry3d& prior, IcpScratch& scratch) {
+  return detail::stochastic_icp_scratch(model, data, params, &prior, scratch);
+}
+
+/// stochastic_icp() of a prepared model on a prepared target (built once per cluster, reused
+/// by every template's search and the tracking ICP on it).
+template <point_cloud Data>
+[[nodiscard]] IcpResult stochastic_icp(const IcpModel& model, const IcpTarget<Data>& target,
+                                       const StochasticIcpParams& params = {}) {
+  return detail::stochastic_icp_impl(model, target, params, nullptr);
+}
+
+/// stochastic_icp() around a prior pose, of a prepared model on a prepared target.
+template <point_cloud Data>
+[[nodiscard]] IcpResult stochastic_icp(const IcpModel& model, const IcpTarget<Data>& target,
+                                       const StochasticIcpParams& params,
+                                       const Eigen::Isometry3d& prior) {
+  return detail::stochastic_icp_impl(model, target, params, &prior);
 }
 
 }  // namespace handpose

@@ -119,12 +119,20 @@ class KdTree {
     const std::size_t k = std::min(out.size(), indexed_count());
     if (!q || k == 0)
       return 0;
-    thread_local std::vector<std::uint32_t> idx;
-    thread_local std::vector<scalar> dist;
-    idx.resize(k);
-    dist.resize(k);
+    // nanoflann's result arrays: on the stack for the k of everyday use, else on the heap.
+    constexpr std::size_t stack_k = 64;
+    std::array<std::uint32_t, stack_k> idx_small;
+    std::array<scalar, stack_k> dist_small;
+    std::vector<std::uint32_t> idx_large;
+    std::vector<scalar> dist_large;
+    if (k > stack_k) {
+      idx_large.resize(k);
+      dist_large.resize(k);
+    }
+    std::uint32_t* const idx = k > stack_k ? idx_large.data() : idx_small.data();
+    scalar* const dist = k > stack_k ? dist_large.data() : dist_small.data();
     nanoflann::KNNResultSet<scalar, std::uint32_t, std::size_t> result(k);
-    result.init(idx.data(), dist.data());
+    result.init(idx, dist);
     impl_->index().findNeighbors(result, q->data(), detail::nanoflann_search_params());
     const std::size_t found = result.size();
     for (std::size_t j = 0; j < found; ++j) {
@@ -146,17 +154,19 @@ class KdTree {
     const auto q = to_query(query);
     if (!q || empty())
       return;
-    thread_local std::vector<std::pair<std::uint32_t, scalar>> found;
-    found.clear();
-    detail::CollectWithin<scalar> result(inflated_squared(radius), found);
+    // Collected into `out` as (slot, distance in the tree's scalar), then made (index, double
+    // distance) in place: no buffer of its own.
+    detail::CollectWithin<scalar, Neighbor> result(inflated_squared(radius), out);
     impl_->index().findNeighbors(result, q->data(), detail::nanoflann_search_params());
     const double r2 = radius * radius;
-    for (const auto& [slot, unused] : found) {
-      const std::uint32_t id = impl_->ids[slot];
+    std::size_t kept = 0;
+    for (const Neighbor& found : out) {
+      const std::uint32_t id = impl_->ids[found.index];
       const double d2 = squared_distance_to(*q, id);
       if (d2 <= r2)
-        out.push_back(Neighbor{id, d2});
+        out[kept++] = Neighbor{id, d2};
     }
+    out.resize(kept);
     std::sort(out.begin(), out.end(), closer);
   }
 

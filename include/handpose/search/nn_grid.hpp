@@ -73,8 +73,8 @@ class NnGrid {
   }
 
   /// Rebuilds over cloud[ids], reusing this grid's memory: a caller that builds frame after
-  /// frame (or recycles a grid, as IcpEngine does) allocates only when a cloud outgrows the
-  /// last one.
+  /// frame (or recycles a grid, as IcpTarget does through IcpTargetMemory) allocates only
+  /// when a cloud outgrows the last one.
   template <point_cloud Cloud>
   void build(const Cloud& cloud, std::span<const std::uint32_t> ids, bool wide = true) {
 #if HANDPOSE_NN_GRID_DISPATCH
