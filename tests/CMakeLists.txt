@@ -30,11 +30,12 @@ target_include_directories(handpose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(handpose_tests PRIVATE handpose::handpose Catch2::Catch2WithMain)
 target_compile_definitions(handpose_tests PRIVATE
   HANDPOSE_REAL_DATA_DIR="${HANDPOSE_REAL_DATA_DIR}"
-  HANDPOSE_GOLDEN_TRACE="${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_trace.txt")
+  HANDPOSE_GOLDEN_TRACE="${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_trace.txt"
+  HANDPOSE_GOLDEN_REAL="${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_real.txt")
 target_compile_options(handpose_tests PRIVATE ${HANDPOSE_WARNINGS})
 catch_discover_tests(handpose_tests)
 
-# Writes the golden trace the tests compare against (tests/golden/record_golden.cpp).
+# Writes the golden traces the tests compare against (tests/golden/record_golden.cpp).
 add_executable(handpose_golden_record golden/record_golden.cpp)
 target_include_directories(handpose_golden_record PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                                           ${PROJECT_SOURCE_DIR}/examples)

@@ -11,10 +11,15 @@
 
 #include <support/catch.hpp>
 
+#include "golden/golden_real.hpp"
 #include "golden/golden_trace.hpp"
+
 
 #ifndef HANDPOSE_GOLDEN_TRACE
 #error "HANDPOSE_GOLDEN_TRACE must be defined by the build"
+#endif
+#ifndef HANDPOSE_GOLDEN_REAL
+#error "HANDPOSE_GOLDEN_REAL must be defined by the build"
 #endif
 
 using namespace handpose;
@@ -106,4 +111,23 @@ TEST_CASE("golden trace: the first frames of every sequence at seeds 0-4 are as 
 TEST_CASE("golden trace: every frame of every sequence at seeds 0-4 is as recorded",
           "[golden][matching][slow]") {
   check_against_trace(0);
+}
+
+TEST_CASE("golden trace: the real frames (NYU, SR305, the ASL development set) are as recorded",
+          "[golden][matching][real][slow]") {
+  std::vector<std::string> want;
+  std::ifstream in(HANDPOSE_GOLDEN_REAL);
+  for (std::string line; std::getline(in, line);)
+    want.push_back(line);
+  REQUIRE(want.size() == 125);  // 1 NYU, 8 SR305 and 116 ASL frames
+  std::size_t frame = 0;
+  test::golden_real_trace(HANDPOSE_REAL_DATA_DIR, synth::make_templates(),
+                          [&](const std::string& got) {
+                            REQUIRE(frame < want.size());
+                            INFO("recorded: " << want[frame]);
+                            INFO("now:      " << got);
+                            REQUIRE(same_line(got, want[frame]));
+                            ++frame;
+                          });
+  CHECK(frame == want.size());
 }
