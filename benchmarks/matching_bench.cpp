@@ -46,7 +46,7 @@ handpose::EstimatorParams params(int threads) {
 }
 
 // A tracking frame: the estimator has found the hand already (the first frame's search and
-// the searches that confirm it on the next MatcherParams::confirm_searches frames are done);
+// the searches that confirm it on the next FollowParams::confirm_searches frames are done);
 // each iteration processes the next frame, cycling, as a live stream does.
 void BM_ProcessTrackingFrame(benchmark::State& state) {
   const auto& d = data();

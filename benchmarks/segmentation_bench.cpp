@@ -252,7 +252,7 @@ void BM_Kmeans(benchmark::State& state) {
 }
 BENCHMARK(BM_Kmeans)->Unit(benchmark::kMillisecond);
 
-// A wide cluster's second front (MatcherParams::crop_geodesic): a body 40 x 50 cm and an arm
+// A wide cluster's second front (ClusterParams::crop_geodesic): a body 40 x 50 cm and an arm
 // held out 35 cm, 2 mm apart at 0.6 m (about 53,000 points, an SR305 person cluster's size),
 // with the matcher's cells (2 cm, linked within 4 cm).
 void BM_GeodesicExtremity(benchmark::State& state) {

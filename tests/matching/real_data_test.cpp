@@ -84,7 +84,7 @@ int sr305_palms(double crop_extent, bool geodesic) {
 TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is found in front",
           "[matching][real]") {
   // In most frames the hand and the body behind it form one cluster 0.5-0.66 m wide. A
-  // cluster wider than a hand is searched on its fronts (MatcherParams::crop_extent,
+  // cluster wider than a hand is searched on its fronts (ClusterParams::crop_extent,
   // crop_radius, crop_geodesic): the points around its point nearest the camera, and around
   // its geodesic extremity. Without them, fewer: the next test.
   CHECK(sr305_palms(0.45, true) == 8);
@@ -96,7 +96,7 @@ TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is fo
 TEST_CASE("the SR305 open-palm frames: as one cluster or on the nearest front alone, fewer",
           "[matching][real][slow]") {
   // As one cluster, 5 of the 8 are a palm (3 before the gesture templates shared their score
-  // box, MatcherParams::shared_score_box); with the nearest point's front alone, 6 (frame 50
+  // box, ScoreParams::shared_box); with the nearest point's front alone, 6 (frame 50
   // holds the arm out sideways, frame 170 reaches down from above: their nearest points are on
   // the body and the arm).
   CHECK(sr305_palms(0.45, false) <= 6);

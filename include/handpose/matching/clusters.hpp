@@ -119,7 +119,7 @@ class FrameClusters {
       }
     }
     for (auto& cc : clusters_)
-      index(cc);
+      build_search(cc);
   }
 
   /// Once a frame, before its first new search: each wide cluster's second front, around the
@@ -140,7 +140,7 @@ class FrameClusters {
         add_front(l, end);
     }
     for (std::size_t j = before; j < clusters_.size(); ++j)
-      index(clusters_[j]);
+      build_search(clusters_[j]);
   }
 
   [[nodiscard]] const ClusterParams& params() const noexcept { return p_; }
@@ -265,7 +265,7 @@ class FrameClusters {
   }
 
   // The cluster's kd-tree and ICP target (its points no longer move).
-  void index(ClusterCloud& cc) {
+  void build_search(ClusterCloud& cc) {
     cc.tree = std::make_unique<KdTree<std::vector<Eigen::Vector3f>>>(cc.points);
     IcpTargetMemory memory;
     if (!spare_targets_.empty()) {
