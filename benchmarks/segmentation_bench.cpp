@@ -78,6 +78,18 @@ void BM_PlaneRansac(benchmark::State& state) {
 }
 BENCHMARK(BM_PlaneRansac)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The same fit frame after frame on one PlaneRansacWorkspace: its buffers are warm.
+void BM_PlaneRansacWorkspace(benchmark::State& state) {
+  const auto& s = scene();
+  const handpose::PlaneRansacParams p{.distance_threshold = threshold, .seed = 1};
+  handpose::PlaneRansacWorkspace ws;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(handpose::fit_plane_ransac(s.points, p, ws).plane);
+  state.counters["normal_err_deg"] = normal_error_deg(ws.result.plane);
+  state.counters["inliers"] = static_cast<double>(ws.result.inliers.size());
+}
+BENCHMARK(BM_PlaneRansacWorkspace)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // Every one of the 1,000 iterations drawn (confidence 1), as the paper ran it.
 void BM_PlaneRansac1000(benchmark::State& state) {
   run_ransac(state, {.distance_threshold = threshold, .confidence = 1.0, .seed = 1});

@@ -381,3 +381,45 @@ TEST_CASE("fit_plane_ransac reproduces PCL's plane test on real data", "[segment
     CHECK((project(50) - Eigen::Vector3d(1.0749, -0.0586, 0.0587)).cwiseAbs().maxCoeff() < 1e-3);
   }
 }
+
+TEST_CASE(
+    "fit_plane_ransac with a workspace: the same fits call after call, and bad input "
+    "changes nothing",
+    "[segmentation]") {
+  const auto same_fit = [](const PlaneFit& a, const PlaneFit& b) {
+    CHECK(a.status == b.status);
+    CHECK(a.plane == b.plane);
+    CHECK(a.inliers == b.inliers);
+    CHECK(a.iterations == b.iterations);
+    CHECK(a.rms_distance == b.rms_distance);
+    CHECK(a.skipped_nonfinite == b.skipped_nonfinite);
+  };
+  handpose::PlaneRansacWorkspace ws;
+  const auto large = noisy_plane(1, 40000, 20000, 0.003);
+  auto holes = noisy_plane(2, 3000, 3000, 0.003).points;
+  for (std::size_t i = 0; i < holes.size(); i += 3)
+    holes[i] = Eigen::Vector3f(nan_f, nan_f, nan_f);
+  std::vector<Eigen::Vector3f> line;
+  for (int i = 0; i < 300; ++i)
+    line.emplace_back(0.01f * static_cast<float>(i), 0.0f, 1.0f);
+  std::vector<std::uint32_t> odd;
+  for (std::uint32_t i = 1; i < large.points.size(); i += 2)
+    odd.push_back(i);
+  const PlaneRansacParams p{.distance_threshold = 0.01, .seed = 5};
+  // Large, then smaller with holes, then degenerate, then a subset, then large again: each
+  // fit on the grown buffers equals a fresh one, and nothing of the call before shows.
+  same_fit(fit_plane_ransac(large.points, p, ws), fit_plane_ransac(large.points, p));
+  same_fit(fit_plane_ransac(holes, p, ws), fit_plane_ransac(holes, p));
+  same_fit(fit_plane_ransac(line, p, ws), fit_plane_ransac(line, p));
+  CHECK(ws.result.status == Status::degenerate);
+  CHECK(ws.result.inliers.empty());
+  same_fit(fit_plane_ransac(large.points, odd, p, ws), fit_plane_ransac(large.points, odd, p));
+  const PlaneFit before = fit_plane_ransac(large.points, p, ws);
+  same_fit(before, fit_plane_ransac(large.points, p));
+  // Invalid parameters and an index out of range throw before the workspace changes.
+  CHECK_THROWS_WITH(fit_plane_ransac(holes, {.distance_threshold = -1.0}, ws),
+                    Contains("distance_threshold"));
+  const std::vector<std::uint32_t> bad{0, static_cast<std::uint32_t>(large.points.size())};
+  CHECK_THROWS_WITH(fit_plane_ransac(large.points, bad, p, ws), Contains("out of range"));
+  same_fit(ws.result, before);
+}

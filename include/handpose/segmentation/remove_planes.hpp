@@ -100,75 +100,123 @@ double plane_span(const Cloud& cloud, const PlaneFit& fit) {
   return *hi - low;
 }
 
-/// remove_planes into `out`, reusing its buffers: `in` (the finite input; its ids become the
-/// remaining points, and in.ids takes the buffer out.remaining had) and `spare` (index
-/// buffers, which the last call's planes hand back). With `from_cloud` the input is the whole
-/// cloud and `in` is filled only if needed: the first plane is fitted on the cloud itself (it
-/// skips holes as fit_plane_ransac does), and its collect pass finds the finite points off it,
-/// so no pass of its own looks for the finite points.
+/// remove_planes()'s peeling of one plane after another, on the buffers of a PlaneRemoval:
+/// fits plane k, and removes it when it holds enough points.
 template <point_cloud Cloud>
-void remove_planes_into(const Cloud& cloud, FiniteInput& in, bool from_cloud,
-                        const RemovePlanesParams& p, PlaneRemoval& out,
-                        std::vector<std::vector<std::uint32_t>>& spare) {
-  for (auto& f : out.planes)
-    spare.push_back(std::move(f.inliers));
-  out.planes.clear();
-  const auto take = [&] {
-    std::vector<std::uint32_t> b;
-    if (!spare.empty()) {
-      b = std::move(spare.back());
-      spare.pop_back();
-    }
-    return b;
-  };
-  std::vector<std::uint32_t>& remaining = out.remaining;
-  std::size_t needed = 0;
-  const auto set_finite = [&](std::size_t finite, std::size_t nonfinite) {
-    out.skipped_nonfinite = nonfinite;
-    out.status = finite == 0 ? Status::too_few_points : Status::ok;
-    needed = std::max<std::size_t>(
-        {p.min_inliers,
-         static_cast<std::size_t>(std::ceil(p.min_share * static_cast<double>(finite))), 3});
-  };
-  // Fits plane k on `input` (the points `remaining` holds, or the whole cloud); when it holds
-  // enough points it is removed and `remaining` becomes the finite points off it.
+class PlanePeeler {
+ public:
   enum class Peel { removed, kept, not_fitted };
-  const auto peel = [&](int k, const PlaneInput<Cloud>& input, bool whole) {
-    PlaneRansacParams rp = p.ransac;
-    rp.seed = splitmix64(p.ransac.seed + static_cast<std::uint64_t>(k));
-    std::vector<std::uint32_t> buffer = take();
+
+  PlanePeeler(const Cloud& cloud, const RemovePlanesParams& p, PlaneRemoval& out,
+              std::vector<std::vector<std::uint32_t>>& spare, PlaneScratch& scratch)
+      : cloud_(cloud), p_(p), out_(out), spare_(spare), scratch_(scratch) {
+    for (auto& f : out_.planes)
+      spare_.push_back(std::move(f.inliers));
+    out_.planes.clear();
+  }
+
+  /// The points that remain (the finite input once set_finite() has been called).
+  [[nodiscard]] std::vector<std::uint32_t>& remaining() { return out_.remaining; }
+  /// Whether enough points remain for another plane.
+  [[nodiscard]] bool enough_left() const { return out_.remaining.size() >= needed_; }
+
+  /// The input holds `finite` finite points: sets the status and the least plane's size.
+  void set_finite(std::size_t finite, std::size_t nonfinite) {
+    out_.skipped_nonfinite = nonfinite;
+    out_.status = finite == 0 ? Status::too_few_points : Status::ok;
+    needed_ = std::max<std::size_t>(
+        {p_.min_inliers,
+         static_cast<std::size_t>(std::ceil(p_.min_share * static_cast<double>(finite))), 3});
+  }
+
+  /// Fits plane k on `input` (the points remaining() holds, or with `whole` the whole cloud,
+  /// whose finite points the fit then counts); when it holds enough points it is removed and
+  /// remaining() becomes the finite points off it. A kept plane on the whole cloud leaves every
+  /// finite point in remaining().
+  Peel peel(int k, const PlaneInput<Cloud>& input, bool whole) {
+    PlaneRansacParams rp = p_.ransac;
+    rp.seed = splitmix64(p_.ransac.seed + static_cast<std::uint64_t>(k));
+    PlaneFit fit;
+    fit.inliers = take();
     // The points off the plane, in input order, come from the same pass as its inliers.
     std::vector<std::uint32_t> rest = take();
-    PlaneFit fit = plane_ransac(input, rp, &buffer, &rest);
+    plane_ransac(input, rp, scratch_, fit, &rest);
     Peel result = Peel::removed;
     if (!fit.ok()) {
       result = Peel::not_fitted;
     } else {
       if (whole)
         set_finite(fit.inliers.size() + rest.size(), fit.skipped_nonfinite);
-      if (fit.inliers.size() < needed ||
-          (p.min_extent > 0.0 && plane_span(cloud, fit) < p.min_extent)) {
+      if (!large_enough(fit)) {
         result = Peel::kept;
         if (whole) {  // every finite point remains: the plane's and the others, merged
-          remaining.resize(fit.inliers.size() + rest.size());
+          out_.remaining.resize(fit.inliers.size() + rest.size());
           std::merge(fit.inliers.begin(), fit.inliers.end(), rest.begin(), rest.end(),
-                     remaining.begin());
+                     out_.remaining.begin());
         }
       }
     }
     if (result != Peel::removed) {
-      spare.push_back(std::move(fit.inliers));
-      spare.push_back(std::move(rest));
+      spare_.push_back(std::move(fit.inliers));
+      spare_.push_back(std::move(rest));
       return result;
     }
-    remaining.swap(rest);
-    spare.push_back(std::move(rest));
-    out.planes.push_back(std::move(fit));
+    out_.remaining.swap(rest);
+    spare_.push_back(std::move(rest));
+    out_.planes.push_back(std::move(fit));
     return result;
-  };
+  }
+
+  /// A plane parallel to one removed before and within two thresholds of it is that surface's
+  /// noisy margin (depth noise beyond the threshold: a wall seen by a noisier sensor).
+  [[nodiscard]] bool last_is_margin() const {
+    const PlaneFit& f = out_.planes.back();
+    for (std::size_t i = 0; i + 1 < out_.planes.size(); ++i) {
+      const Eigen::Vector4d& q = out_.planes[i].plane;
+      if (f.plane.head<3>().dot(q.head<3>()) > std::cos(5.0 * std::numbers::pi / 180.0) &&
+          std::abs(f.plane.w() - q.w()) < 2.0 * p_.ransac.distance_threshold)
+        return true;
+    }
+    return false;
+  }
+
+ private:
+  std::vector<std::uint32_t> take() {
+    std::vector<std::uint32_t> b;
+    if (!spare_.empty()) {
+      b = std::move(spare_.back());
+      spare_.pop_back();
+    }
+    return b;
+  }
+  [[nodiscard]] bool large_enough(const PlaneFit& fit) const {
+    return fit.inliers.size() >= needed_ &&
+           !(p_.min_extent > 0.0 && plane_span(cloud_, fit) < p_.min_extent);
+  }
+
+  const Cloud& cloud_;
+  const RemovePlanesParams& p_;
+  PlaneRemoval& out_;
+  std::vector<std::vector<std::uint32_t>>& spare_;
+  PlaneScratch& scratch_;
+  std::size_t needed_ = 0;
+};
+
+/// remove_planes into `out`, reusing its buffers: `in` (the finite input; its ids become the
+/// remaining points, and in.ids takes the buffer out.remaining had), `spare` (index buffers,
+/// which the last call's planes hand back) and `scratch` (the fits' own). With `from_cloud`
+/// the input is the whole cloud and `in` is filled only if needed: the first plane is fitted
+/// on the cloud itself (it skips holes as fit_plane_ransac does), and its collect pass finds
+/// the finite points off it, so no pass of its own looks for the finite points.
+template <point_cloud Cloud>
+void remove_planes_into(const Cloud& cloud, FiniteInput& in, bool from_cloud,
+                        const RemovePlanesParams& p, PlaneRemoval& out,
+                        std::vector<std::vector<std::uint32_t>>& spare, PlaneScratch& scratch) {
+  using Peel = typename PlanePeeler<Cloud>::Peel;
+  PlanePeeler<Cloud> peeler(cloud, p, out, spare, scratch);
   int k = 0;
   if (from_cloud && p.max_planes > 0) {
-    const Peel first = peel(0, PlaneInput<Cloud>{cloud, {}, point_count(cloud)}, true);
+    const Peel first = peeler.peel(0, PlaneInput<Cloud>{cloud, {}, point_count(cloud)}, true);
     if (first == Peel::kept)
       return;
     k = first == Peel::removed ? 1 : 0;
@@ -176,28 +224,19 @@ void remove_planes_into(const Cloud& cloud, FiniteInput& in, bool from_cloud,
   if (k == 0) {  // no plane yet: start from the finite points
     if (from_cloud)
       in.assign(cloud, "remove_planes");
-    remaining.swap(in.ids);
-    set_finite(remaining.size(), in.skipped_nonfinite);
+    peeler.remaining().swap(in.ids);
+    peeler.set_finite(peeler.remaining().size(), in.skipped_nonfinite);
   }
-  // A plane parallel to one removed before and within two thresholds of it is that surface's
-  // noisy margin (depth noise beyond the threshold: a wall seen by a noisier sensor): it is
-  // removed too, but is not one of max_planes (else the wall twice would keep the table).
-  const auto margin = [&](const PlaneFit& f) {
-    for (std::size_t i = 0; i + 1 < out.planes.size(); ++i) {
-      const Eigen::Vector4d& q = out.planes[i].plane;
-      if (f.plane.head<3>().dot(q.head<3>()) > std::cos(5.0 * std::numbers::pi / 180.0) &&
-          std::abs(f.plane.w() - q.w()) < 2.0 * p.ransac.distance_threshold)
-        return true;
-    }
-    return false;
-  };
+  // A margin is removed too, but is not one of max_planes (else the wall twice would keep
+  // the table).
   int margins = 0;
-  for (int distinct = k; distinct < p.max_planes && remaining.size() >= needed; ++k) {
+  for (int distinct = k; distinct < p.max_planes && peeler.enough_left(); ++k) {
+    const std::vector<std::uint32_t>& remaining = peeler.remaining();
     const PlaneInput<Cloud> input{cloud, std::span<const std::uint32_t>(remaining),
                                   remaining.size()};
-    if (peel(k, input, false) != Peel::removed)
+    if (peeler.peel(k, input, false) != Peel::removed)
       break;
-    if (margin(out.planes.back()) && margins < p.max_planes)
+    if (peeler.last_is_margin() && margins < p.max_planes)
       ++margins;
     else
       ++distinct;
@@ -208,7 +247,8 @@ template <point_cloud Cloud>
 PlaneRemoval remove_planes(const Cloud& cloud, FiniteInput in, const RemovePlanesParams& p) {
   PlaneRemoval out;
   std::vector<std::vector<std::uint32_t>> spare;
-  remove_planes_into(cloud, in, false, p, out, spare);
+  PlaneScratch scratch;
+  remove_planes_into(cloud, in, false, p, out, spare, scratch);
   return out;
 }
 
@@ -223,6 +263,7 @@ struct PlaneWorkspace {
   PlaneRemoval result;
   detail::FiniteInput input;
   std::vector<std::vector<std::uint32_t>> spare;
+  detail::PlaneScratch ransac;
 };
 
 /// The same on cloud[indices]; `remaining` are cloud indices, in the order of `indices`.
@@ -245,7 +286,7 @@ const PlaneRemoval& remove_planes(const Cloud& cloud, const RemovePlanesParams& 
     throw std::invalid_argument(
         "remove_planes: clouds of more than 2^32 - 1 points are not supported");
   detail::remove_planes_into(cloud, workspace.input, true, params, workspace.result,
-                             workspace.spare);
+                             workspace.spare, workspace.ransac);
   return workspace.result;
 }
 
@@ -256,7 +297,7 @@ const PlaneRemoval& remove_planes(const Cloud& cloud, std::span<const std::uint3
   params.validate();
   workspace.input.assign(cloud, indices, "remove_planes");
   detail::remove_planes_into(cloud, workspace.input, false, params, workspace.result,
-                             workspace.spare);
+                             workspace.spare, workspace.ransac);
   return workspace.result;
 }
 
