@@ -16,42 +16,9 @@
 #include <Eigen/Geometry>
 #include <handpose/detail/simd.hpp>
 #include <handpose/cloud/concept.hpp>
+#include <handpose/segmentation/radix_sort.hpp>
 
 namespace handpose::detail {
-
-/// Stable LSD radix sort of (key, value) pairs by key, 11 bits a pass, only as many passes as
-/// the largest key needs.
-/// k2 and v2 are scratch (their capacity is reused).
-inline void radix_sort(std::vector<std::uint64_t>& keys, std::vector<std::uint32_t>& values,
-                       std::vector<std::uint64_t>& k2, std::vector<std::uint32_t>& v2) {
-  const std::size_t n = keys.size();
-  std::uint64_t max_key = 0;
-  for (const std::uint64_t k : keys)
-    max_key = std::max(max_key, k);
-  k2.resize(n);
-  v2.resize(n);
-  constexpr int bits = 11;
-  constexpr std::size_t buckets = std::size_t{1} << bits;
-  std::array<std::uint32_t, buckets> count{};
-  for (int shift = 0; shift < 64 && (max_key >> shift) != 0; shift += bits) {
-    std::fill(count.begin(), count.end(), 0u);
-    for (const std::uint64_t k : keys)
-      ++count[(k >> shift) & (buckets - 1)];
-    std::uint32_t sum = 0;
-    for (auto& c : count) {
-      const std::uint32_t t = c;
-      c = sum;
-      sum += t;
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t at = count[(keys[i] >> shift) & (buckets - 1)]++;
-      k2[at] = keys[i];
-      v2[at] = values[i];
-    }
-    keys.swap(k2);
-    values.swap(v2);
-  }
-}
 
 /// Points sorted into cubic cells for fixed-radius (eps) neighbourhoods: DBSCAN and Euclidean
 /// clustering. Cells are eps / sqrt(3) wide, so any two points of one cell lie within eps of
@@ -70,162 +37,14 @@ class EpsGrid {
   /// Builds over cloud[ids] (all finite), reusing this grid's memory.
   template <point_cloud Cloud>
   void build(const Cloud& cloud, std::span<const std::uint32_t> ids, double eps) {
-    eps_ = eps;
-    const std::size_t n = ids.size();
     Eigen::AlignedBox3d box;
     for (const std::uint32_t id : ids)
       box.extend(point3d(cloud, id));
-    if (n == 0)
+    if (ids.empty())
       box = Eigen::AlignedBox3d(Eigen::Vector3d::Zero());
-    const Eigen::Vector3d lo = box.min(), hi = box.max();
-    // Slightly under eps / sqrt(3): rounding in the cell assignment cannot break the clique.
-    const double extent = (hi - lo).maxCoeff();
-    side_ = eps / std::sqrt(3.0) * (1.0 - 1e-9);
-    // At most 2^21 cells a side (the 64-bit key); a coarser grid has no clique cells.
-    side_ = std::max(side_, extent / static_cast<double>((1 << 21) - 2));
-    clique_ = side_ * std::sqrt(3.0) < eps;
-    reach_ = 1 + static_cast<int>(std::floor(eps / side_ * (1.0 + 1e-9)));
-    for (int a = 0; a < 3; ++a) {
-      dims_[static_cast<std::size_t>(a)] =
-          static_cast<std::int64_t>(std::floor((hi[a] - lo[a]) / side_)) + 1;
-    }
-    origin_ = lo;
-    dy2_ = (dims_[1] + 1) / 2 + 2;  // an empty super-row before and after the cells
-    // Cells whose gap is g cells on the axes (sum of squares) can hold points within eps
-    // when g side^2 <= eps^2 (with a margin for rounding in the cell assignment).
-    for (int dz = -reach_table; dz < reach_side - reach_table; ++dz) {
-      for (int dy = -reach_table; dy < reach_side - reach_table; ++dy) {
-        for (int dx = -reach_table; dx < reach_side - reach_table; ++dx) {
-          const auto gap = [](int d) { return static_cast<double>(std::max(std::abs(d) - 1, 0)); };
-          const double g2 =
-              (gap(dx) * gap(dx) + gap(dy) * gap(dy) + gap(dz) * gap(dz)) * side_ * side_;
-          std::uint8_t code = 2;
-          if (std::abs(dx) <= 1 && std::abs(dy) <= 1 && std::abs(dz) <= 1)
-            code = 0;
-          else if (g2 <= eps * eps * (1.0 + 1e-9))
-            code = 1;
-          reach_code_[static_cast<std::size_t>(
-              ((dz + reach_table) * reach_side + dy + reach_table) * reach_side + dx +
-              reach_table)] = code;
-        }
-      }
-    }
-    // Float squared distances are off by at most ~4 ulp of the coordinates times the
-    // distance: a float result this close to eps^2 is decided again in double.
-    eps2_ = eps * eps;
-    feps2_ = static_cast<float>(eps2_);
-    band_ = static_cast<float>(1e-6 * eps * (extent + eps) + 1e-6 * eps2_);
-    fside_ = static_cast<float>(side_);
-    inv_side_ = 1.0 / side_;
-    fmargin_ = static_cast<float>(1e-6 * (extent + side_));
-    // Sort by cell key (z, y, x), x fastest.
-    std::vector<std::uint64_t>& keys = keys_;
-    std::vector<std::uint32_t>& order = order_;
-    keys.resize(n);
-    order.resize(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      const Eigen::Vector3d p = point3d(cloud, ids[k]);
-      keys[k] = key(coord(p.x(), 0), coord(p.y(), 1), coord(p.z(), 2));
-      order[k] = static_cast<std::uint32_t>(k);
-    }
-    radix_sort(keys, order, sort_keys_, sort_values_);
-    cell_key_.clear();
-    cell_start_.clear();
-    cell_pos_.clear();
-    runs_.clear();
-    x_.resize(n);
-    y_.resize(n);
-    z_.resize(n);
-    // Float copies relative to the origin, padded with far points to whole lanes.
-    fx_.assign(n + lanes, 3.0e18f);
-    fy_.assign(n + lanes, 3.0e18f);
-    fz_.assign(n + lanes, 3.0e18f);
-    for (std::size_t s = 0; s < n; ++s) {
-      const Eigen::Vector3d p = point3d(cloud, ids[order[s]]);
-      x_[s] = p.x();
-      y_[s] = p.y();
-      z_[s] = p.z();
-      fx_[s] = static_cast<float>(p.x() - lo.x());
-      fy_[s] = static_cast<float>(p.y() - lo.y());
-      fz_[s] = static_cast<float>(p.z() - lo.z());
-      if (s == 0 || keys[s] != keys[s - 1]) {
-        cell_key_.push_back(keys[s]);
-        cell_start_.push_back(static_cast<std::uint32_t>(s));
-        cell_pos_.push_back({static_cast<std::int32_t>(coord(p.x(), 0)),
-                             static_cast<std::int32_t>(coord(p.y(), 1)),
-                             static_cast<std::int32_t>(coord(p.z(), 2))});
-      }
-    }
-    cell_start_.push_back(static_cast<std::uint32_t>(n));
-    // Sentinels: a key no bound passes, one per lane of advance() below.
-    cell_key_.insert(cell_key_.end(), key_pad, std::numeric_limits<std::uint64_t>::max());
-    // The 3 x 3 super-rows around a cell's super-row hold every cell within reach (2 cells:
-    // the 5 rows y - 2 .. y + 2 lie in 3 super-rows, whatever the parity of y); each gives
-    // one run, the window x - reach .. x + reach. One sweep with a pointer per super-row
-    // (keys only grow along it) stores every cell's runs: O(9 cells) memory and time.
-    const std::size_t cells = cell_key_.size() - key_pad;
-    struct Row {
-      std::int64_t dy2, dz2, offset;
-    };
-    std::array<Row, 9> rows{};
-    std::size_t r9 = 0;
-    for (std::int64_t dz2 = -1; dz2 <= 1; ++dz2) {
-      for (std::int64_t dy2 = -1; dy2 <= 1; ++dy2)
-        rows[r9++] = {dy2, dz2, (dz2 * dy2_ + dy2) * dims_[0] * 4};
-    }
-    // The nearest super-row first: a core test that stops at min_points stops sooner.
-    std::swap(rows[0], rows[4]);
-    std::array<std::size_t, 9> at{}, end{};
-    // The first cell from p on with a key >= bound (the sentinels stop it). Keys ascend, so
-    // the steps are the keys below bound among the next four, compared independently of each
-    // other and without a branch; a longer move (to the next super-row) repeats it.
-    const auto advance = [&](std::size_t p, std::uint64_t bound) {
-      const std::uint64_t* k = cell_key_.data();
-      for (;;) {
-        static_assert(key_pad == 4, "four keys compared a step, four sentinels");
-        const std::size_t steps = std::size_t{k[p] < bound} + std::size_t{k[p + 1] < bound} +
-                                  std::size_t{k[p + 2] < bound} + std::size_t{k[p + 3] < bound};
-        p += steps;
-        if (steps < key_pad)
-          return p;
-      }
-    };
-    run_range_.resize(cells);
-    runs_.reserve(cells * 4);
-    for (std::size_t c = 0; c < cells; ++c) {
-      // The cells of one group share their runs.
-      if (c > 0 && same_group(c - 1, c)) {
-        run_range_[c] = run_range_[c - 1];
-        continue;
-      }
-      const auto first_run = static_cast<std::uint32_t>(runs_.size());
-      const std::int64_t cx = cell_pos_[c].x;
-      // Super-rows are numbered from 1: the one before the first and after the last hold no
-      // cell, so every cell has its 3 x 3 around it without a bounds test.
-      const std::int64_t sy = (cell_pos_[c].y >> 1) + 1, sz = (cell_pos_[c].z >> 1) + 1;
-      // The key of this cell's super-row at x = 0, sub-cell 0.
-      const std::uint64_t base =
-          (static_cast<std::uint64_t>(sz) * static_cast<std::uint64_t>(dy2_) +
-           static_cast<std::uint64_t>(sy)) *
-          static_cast<std::uint64_t>(dims_[0]) * 4;
-      const auto lo_x = static_cast<std::uint64_t>(std::max<std::int64_t>(cx - reach_, 0));
-      const auto hi_x =
-          static_cast<std::uint64_t>(std::min<std::int64_t>(cx + reach_, dims_[0] - 1));
-      for (std::size_t r = 0; r < 9; ++r) {
-        const Row& row = rows[r];
-        const std::uint64_t b = base + static_cast<std::uint64_t>(row.offset);
-        const std::uint64_t lo = b + lo_x * 4;
-        const std::uint64_t hi = b + hi_x * 4 + 3;
-        const std::size_t p = advance(at[r], lo);
-        at[r] = p;
-        const std::size_t q = advance(std::max(end[r], p), hi + 1);
-        end[r] = q;
-        if (q > p)
-          runs_.push_back({static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(q),
-                           static_cast<std::int8_t>(row.dy2), static_cast<std::int8_t>(row.dz2)});
-      }
-      run_range_[c] = {first_run, static_cast<std::uint32_t>(runs_.size())};
-    }
+    set_geometry(box, eps);
+    sort_into_cells(cloud, ids);
+    find_runs();
   }
 
   [[nodiscard]] std::size_t size() const noexcept { return x_.size(); }
@@ -359,6 +178,176 @@ class EpsGrid {
   }
 
  private:
+  /// The cell side, the reach and its table, the grid's extent and the float bands, for a
+  /// box of points and eps.
+  void set_geometry(const Eigen::AlignedBox3d& box, double eps) {
+    eps_ = eps;
+    const Eigen::Vector3d lo = box.min(), hi = box.max();
+    // Slightly under eps / sqrt(3): rounding in the cell assignment cannot break the clique.
+    const double extent = (hi - lo).maxCoeff();
+    side_ = eps / std::sqrt(3.0) * (1.0 - 1e-9);
+    // At most 2^21 cells a side (the 64-bit key); a coarser grid has no clique cells.
+    side_ = std::max(side_, extent / static_cast<double>((1 << 21) - 2));
+    clique_ = side_ * std::sqrt(3.0) < eps;
+    reach_ = 1 + static_cast<int>(std::floor(eps / side_ * (1.0 + 1e-9)));
+    for (int a = 0; a < 3; ++a) {
+      dims_[static_cast<std::size_t>(a)] =
+          static_cast<std::int64_t>(std::floor((hi[a] - lo[a]) / side_)) + 1;
+    }
+    origin_ = lo;
+    dy2_ = (dims_[1] + 1) / 2 + 2;  // an empty super-row before and after the cells
+    // Float squared distances are off by at most ~4 ulp of the coordinates times the
+    // distance: a float result this close to eps^2 is decided again in double.
+    eps2_ = eps * eps;
+    feps2_ = static_cast<float>(eps2_);
+    band_ = static_cast<float>(1e-6 * eps * (extent + eps) + 1e-6 * eps2_);
+    fside_ = static_cast<float>(side_);
+    inv_side_ = 1.0 / side_;
+    fmargin_ = static_cast<float>(1e-6 * (extent + side_));
+    fill_reach_codes(eps);
+  }
+
+  /// Cells whose gap is g cells on the axes (sum of squares) can hold points within eps when
+  /// g side^2 <= eps^2 (with a margin for rounding in the cell assignment).
+  void fill_reach_codes(double eps) {
+    for (int dz = -reach_table; dz < reach_side - reach_table; ++dz) {
+      for (int dy = -reach_table; dy < reach_side - reach_table; ++dy) {
+        for (int dx = -reach_table; dx < reach_side - reach_table; ++dx) {
+          const auto gap = [](int d) { return static_cast<double>(std::max(std::abs(d) - 1, 0)); };
+          const double g2 =
+              (gap(dx) * gap(dx) + gap(dy) * gap(dy) + gap(dz) * gap(dz)) * side_ * side_;
+          std::uint8_t code = 2;
+          if (std::abs(dx) <= 1 && std::abs(dy) <= 1 && std::abs(dz) <= 1)
+            code = 0;
+          else if (g2 <= eps * eps * (1.0 + 1e-9))
+            code = 1;
+          reach_code_[static_cast<std::size_t>(
+              ((dz + reach_table) * reach_side + dy + reach_table) * reach_side + dx +
+              reach_table)] = code;
+        }
+      }
+    }
+  }
+
+  /// The points sorted by cell key (z, y, x), x fastest, in double and in float relative to
+  /// the origin, and the cells' keys, first slots and positions.
+  template <point_cloud Cloud>
+  void sort_into_cells(const Cloud& cloud, std::span<const std::uint32_t> ids) {
+    const std::size_t n = ids.size();
+    const Eigen::Vector3d lo = origin_;
+    std::vector<std::uint64_t>& keys = keys_;
+    std::vector<std::uint32_t>& order = order_;
+    keys.resize(n);
+    order.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Eigen::Vector3d p = point3d(cloud, ids[k]);
+      keys[k] = key(coord(p.x(), 0), coord(p.y(), 1), coord(p.z(), 2));
+      order[k] = static_cast<std::uint32_t>(k);
+    }
+    radix_sort(keys, order, sort_keys_, sort_values_);
+    cell_key_.clear();
+    cell_start_.clear();
+    cell_pos_.clear();
+    runs_.clear();
+    x_.resize(n);
+    y_.resize(n);
+    z_.resize(n);
+    // Float copies relative to the origin, padded with far points to whole lanes.
+    fx_.assign(n + lanes, 3.0e18f);
+    fy_.assign(n + lanes, 3.0e18f);
+    fz_.assign(n + lanes, 3.0e18f);
+    for (std::size_t s = 0; s < n; ++s) {
+      const Eigen::Vector3d p = point3d(cloud, ids[order[s]]);
+      x_[s] = p.x();
+      y_[s] = p.y();
+      z_[s] = p.z();
+      fx_[s] = static_cast<float>(p.x() - lo.x());
+      fy_[s] = static_cast<float>(p.y() - lo.y());
+      fz_[s] = static_cast<float>(p.z() - lo.z());
+      if (s == 0 || keys[s] != keys[s - 1]) {
+        cell_key_.push_back(keys[s]);
+        cell_start_.push_back(static_cast<std::uint32_t>(s));
+        cell_pos_.push_back({static_cast<std::int32_t>(coord(p.x(), 0)),
+                             static_cast<std::int32_t>(coord(p.y(), 1)),
+                             static_cast<std::int32_t>(coord(p.z(), 2))});
+      }
+    }
+    cell_start_.push_back(static_cast<std::uint32_t>(n));
+    // Sentinels: a key no bound passes, one per lane of advance() below.
+    cell_key_.insert(cell_key_.end(), key_pad, std::numeric_limits<std::uint64_t>::max());
+  }
+
+  /// Every cell's runs.
+  void find_runs() {
+    // The 3 x 3 super-rows around a cell's super-row hold every cell within reach (2 cells:
+    // the 5 rows y - 2 .. y + 2 lie in 3 super-rows, whatever the parity of y); each gives
+    // one run, the window x - reach .. x + reach. One sweep with a pointer per super-row
+    // (keys only grow along it) stores every cell's runs: O(9 cells) memory and time.
+    const std::size_t cells = cell_key_.size() - key_pad;
+    struct Row {
+      std::int64_t dy2, dz2, offset;
+    };
+    std::array<Row, 9> rows{};
+    std::size_t r9 = 0;
+    for (std::int64_t dz2 = -1; dz2 <= 1; ++dz2) {
+      for (std::int64_t dy2 = -1; dy2 <= 1; ++dy2)
+        rows[r9++] = {dy2, dz2, (dz2 * dy2_ + dy2) * dims_[0] * 4};
+    }
+    // The nearest super-row first: a core test that stops at min_points stops sooner.
+    std::swap(rows[0], rows[4]);
+    std::array<std::size_t, 9> at{}, end{};
+    // The first cell from p on with a key >= bound (the sentinels stop it). Keys ascend, so
+    // the steps are the keys below bound among the next four, compared independently of each
+    // other and without a branch; a longer move (to the next super-row) repeats it.
+    const auto advance = [&](std::size_t p, std::uint64_t bound) {
+      const std::uint64_t* k = cell_key_.data();
+      for (;;) {
+        static_assert(key_pad == 4, "four keys compared a step, four sentinels");
+        const std::size_t steps = std::size_t{k[p] < bound} + std::size_t{k[p + 1] < bound} +
+                                  std::size_t{k[p + 2] < bound} + std::size_t{k[p + 3] < bound};
+        p += steps;
+        if (steps < key_pad)
+          return p;
+      }
+    };
+    run_range_.resize(cells);
+    runs_.reserve(cells * 4);
+    for (std::size_t c = 0; c < cells; ++c) {
+      // The cells of one group share their runs.
+      if (c > 0 && same_group(c - 1, c)) {
+        run_range_[c] = run_range_[c - 1];
+        continue;
+      }
+      const auto first_run = static_cast<std::uint32_t>(runs_.size());
+      const std::int64_t cx = cell_pos_[c].x;
+      // Super-rows are numbered from 1: the one before the first and after the last hold no
+      // cell, so every cell has its 3 x 3 around it without a bounds test.
+      const std::int64_t sy = (cell_pos_[c].y >> 1) + 1, sz = (cell_pos_[c].z >> 1) + 1;
+      // The key of this cell's super-row at x = 0, sub-cell 0.
+      const std::uint64_t base =
+          (static_cast<std::uint64_t>(sz) * static_cast<std::uint64_t>(dy2_) +
+           static_cast<std::uint64_t>(sy)) *
+          static_cast<std::uint64_t>(dims_[0]) * 4;
+      const auto lo_x = static_cast<std::uint64_t>(std::max<std::int64_t>(cx - reach_, 0));
+      const auto hi_x =
+          static_cast<std::uint64_t>(std::min<std::int64_t>(cx + reach_, dims_[0] - 1));
+      for (std::size_t r = 0; r < 9; ++r) {
+        const Row& row = rows[r];
+        const std::uint64_t b = base + static_cast<std::uint64_t>(row.offset);
+        const std::uint64_t lo = b + lo_x * 4;
+        const std::uint64_t hi = b + hi_x * 4 + 3;
+        const std::size_t p = advance(at[r], lo);
+        at[r] = p;
+        const std::size_t q = advance(std::max(end[r], p), hi + 1);
+        end[r] = q;
+        if (q > p)
+          runs_.push_back({static_cast<std::uint32_t>(p), static_cast<std::uint32_t>(q),
+                           static_cast<std::int8_t>(row.dy2), static_cast<std::int8_t>(row.dz2)});
+      }
+      run_range_[c] = {first_run, static_cast<std::uint32_t>(runs_.size())};
+    }
+  }
+
   [[nodiscard]] std::int64_t coord(double v, int axis) const {
     // v >= origin (the bounding box's corner): truncation is floor, without a libm call.
     const auto c = static_cast<std::int64_t>((v - origin_[axis]) * inv_side_);
