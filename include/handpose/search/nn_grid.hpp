@@ -17,31 +17,10 @@
 #include <Eigen/Geometry>
 #include <handpose/detail/simd.hpp>
 #include <handpose/cloud/concept.hpp>
-
-// x86-64 builds for the baseline ISA also carry an AVX2 scan, chosen at run time.
-#if !defined(HANDPOSE_NN_GRID_DISPATCH)
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(__AVX2__)
-#define HANDPOSE_NN_GRID_DISPATCH 1
-#else
-#define HANDPOSE_NN_GRID_DISPATCH 0
-#endif
-#endif
+#include <handpose/search/nn_grid_layout.hpp>
+#include <handpose/search/nn_scan.hpp>
 
 namespace handpose::detail {
-
-// W float lanes and their masks (detail/simd.hpp).
-template <int W>
-struct NnGridLanes;
-template <>
-struct NnGridLanes<4> {
-  using f = simd::f4;
-  using i = simd::i4;
-};
-template <>
-struct NnGridLanes<8> {
-  using f = simd::f8;
-  using i = simd::i8;
-};
 
 /// An exact bounded nearest-neighbour structure for the many queries of ICP: a dense voxel grid
 /// of cell size c over a float copy of the points, in which every cell corner owns a block,
@@ -55,13 +34,8 @@ struct NnGridLanes<8> {
 /// which tile space; a query with no bound, or a loose one, grows a cube of such blocks; only
 /// a query far off every point is left to the kd-tree. Points are stored relative to the grid
 /// origin, so precision does not depend on where the cloud sits.
-class NnGrid {
+class NnGrid : public NnGridLayout {
  public:
-  struct Point {
-    float x, y, z;
-    std::uint32_t id;  ///< index into the cloud
-  };
-
   NnGrid() = default;
 
   /// Builds over cloud[ids] (all finite). Cells are a few typical point spacings wide, the
@@ -70,161 +44,6 @@ class NnGrid {
   template <point_cloud Cloud>
   NnGrid(const Cloud& cloud, std::span<const std::uint32_t> ids, bool wide = true) {
     build(cloud, ids, wide);
-  }
-
-  /// Rebuilds over cloud[ids], reusing this grid's memory: a caller that builds frame after
-  /// frame (or recycles a grid, as IcpTarget does through IcpTargetMemory) allocates only
-  /// when a cloud outgrows the last one.
-  template <point_cloud Cloud>
-  void build(const Cloud& cloud, std::span<const std::uint32_t> ids, bool wide = true) {
-#if HANDPOSE_NN_GRID_DISPATCH
-    __builtin_cpu_init();
-    wide_ = wide && __builtin_cpu_supports("avx2");
-#else
-    (void)wide;
-#endif
-    const std::size_t n = ids.size();
-    // `pad` far sentinels at the ends keep the wide scans in bounds; they never win.
-    constexpr float far = 3.0e18f;
-    start_.clear();
-    by_block_.clear();
-    by_cell_.clear();
-    cells_ = {0, 0, 0};
-    corners_ = {0, 0, 0};
-    if (n == 0)
-      return;
-    Eigen::AlignedBox3d box;
-    for (const std::uint32_t id : ids)
-      box.extend(point3d(cloud, id));
-    const Eigen::Vector3d lo = box.min(), hi = box.max();
-    const Eigen::Vector3d extent = (hi - lo).cwiseMax(Eigen::Vector3d::Constant(1e-9));
-    const double spacing = estimate_spacing(cloud, ids, lo, extent);
-    double cell = std::max(spacing * cells_per_spacing, 1e-6 * extent.maxCoeff());
-    // Keep the dense corner table O(n): at most max(2 n, 4096) corners.
-    const double max_corners = std::max(2.0 * static_cast<double>(n), 4096.0);
-    for (;;) {
-      const double corners = (std::floor(extent.x() / cell) + 2.0) *
-                             (std::floor(extent.y() / cell) + 2.0) *
-                             (std::floor(extent.z() / cell) + 2.0);
-      if (corners <= max_corners)
-        break;
-      cell *= std::cbrt(corners / max_corners) * 1.01;
-    }
-    origin_ = lo;
-    extent_ = {static_cast<float>(hi.x() - lo.x()), static_cast<float>(hi.y() - lo.y()),
-               static_cast<float>(hi.z() - lo.z())};
-    cell_ = static_cast<float>(cell);
-    inv_cell_ = 1.0f / cell_;
-    cells_ = {static_cast<int>(extent.x() / cell) + 1, static_cast<int>(extent.y() / cell) + 1,
-              static_cast<int>(extent.z() / cell) + 1};
-    corners_ = {cells_[0] + 1, cells_[1] + 1, cells_[2] + 1};
-    // 1. Counting sort of the points by cell (cells x-fastest).
-    const std::size_t cell_count = static_cast<std::size_t>(cells_[0]) *
-                                   static_cast<std::size_t>(cells_[1]) *
-                                   static_cast<std::size_t>(cells_[2]);
-    auto& key = key_;
-    auto& cell_start = cell_start_;
-    auto& local = points_;  // each point's grid-local copy, then (below) in cell order
-    key.resize(n);
-    local.resize(2 * n);
-    cell_start.assign(cell_count + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      const Eigen::Vector3d p = point3d(cloud, ids[i]) - lo;
-      local[i] = Point{static_cast<float>(p.x()), static_cast<float>(p.y()),
-                       static_cast<float>(p.z()), ids[i]};
-      const int cx = std::clamp(floor_int(local[i].x * inv_cell_), 0, cells_[0] - 1);
-      const int cy = std::clamp(floor_int(local[i].y * inv_cell_), 0, cells_[1] - 1);
-      const int cz = std::clamp(floor_int(local[i].z * inv_cell_), 0, cells_[2] - 1);
-      key[i] = static_cast<std::uint32_t>(
-          (static_cast<std::size_t>(cz) * static_cast<std::size_t>(cells_[1]) +
-           static_cast<std::size_t>(cy)) *
-              static_cast<std::size_t>(cells_[0]) +
-          static_cast<std::size_t>(cx));
-      ++cell_start[key[i] + 1];
-    }
-    for (std::size_t c = 0; c < cell_count; ++c)
-      cell_start[c + 1] += cell_start[c];
-    // The points in cell order go into the second half of the same buffer.
-    const auto sorted = local.begin() + static_cast<std::ptrdiff_t>(n);
-    fill_.assign(cell_start.begin(), cell_start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i)
-      sorted[fill_[key[i]]++] = local[i];
-    // The points in cell order, kept for the few queries the nearest corner's block cannot
-    // answer: a row of cells along x is one run.
-    by_cell_.xs.assign(n + pad, far);
-    by_cell_.ys.assign(n + pad, far);
-    by_cell_.zs.assign(n + pad, far);
-    by_cell_.ids.resize(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      const Point& pt = sorted[static_cast<std::ptrdiff_t>(k)];
-      by_cell_.xs[k] = pt.x;
-      by_cell_.ys[k] = pt.y;
-      by_cell_.zs[k] = pt.z;
-      by_cell_.ids[k] = pt.id;
-    }
-    // 2. Every corner's block: the cells (x-1..x, y-1..y, z-1..z). Cells x-1 and x of one
-    //    (y, z) row are contiguous in the sorted order, so a block is 4 runs, copied in corner
-    //    order (sequential writes).
-    const std::size_t corner_count = static_cast<std::size_t>(corners_[0]) *
-                                     static_cast<std::size_t>(corners_[1]) *
-                                     static_cast<std::size_t>(corners_[2]);
-    start_.assign(corner_count + 1, 0);
-    const auto run = [&](int x, int y, int z) -> std::pair<std::uint32_t, std::uint32_t> {
-      if (y < 0 || z < 0 || y >= cells_[1] || z >= cells_[2])
-        return {0, 0};
-      const std::size_t row = (static_cast<std::size_t>(z) * static_cast<std::size_t>(cells_[1]) +
-                               static_cast<std::size_t>(y)) *
-                              static_cast<std::size_t>(cells_[0]);
-      const int lo_cell = std::max(x - 1, 0);
-      const int hi_cell = std::min(x, cells_[0] - 1);
-      return {cell_start[row + static_cast<std::size_t>(lo_cell)],
-              cell_start[row + static_cast<std::size_t>(hi_cell) + 1]};
-    };
-    // Visits every corner in storage order with the runs of its block.
-    const auto for_each_run = [&](const auto& fn) {
-      for (int z = 0; z < corners_[2]; ++z) {
-        for (int y = 0; y < corners_[1]; ++y) {
-          for (int x = 0; x < corners_[0]; ++x) {
-            for (int d = 0; d < 4; ++d) {
-              const auto [a, b] = run(x, y - (d & 1), z - (d >> 1));
-              fn(corner_index(x, y, z), a, b);
-            }
-          }
-        }
-      }
-    };
-    std::uint32_t total = 0;
-    for_each_run([&](std::size_t corner, std::uint32_t a, std::uint32_t b) {
-      total += b - a;
-      start_[corner + 1] = total;
-    });
-    by_block_.xs.assign(total + pad, far);
-    by_block_.ys.assign(total + pad, far);
-    by_block_.zs.assign(total + pad, far);
-    by_block_.ids.assign(total, 0);
-    std::uint32_t slot = 0;
-    for_each_run([&](std::size_t, std::uint32_t a, std::uint32_t b) {
-      for (std::uint32_t k = a; k < b; ++k, ++slot) {  // runs are short: no memcpy calls
-        by_block_.xs[slot] = by_cell_.xs[k];
-        by_block_.ys[slot] = by_cell_.ys[k];
-        by_block_.zs[slot] = by_cell_.zs[k];
-        by_block_.ids[slot] = by_cell_.ids[k];
-      }
-    });
-  }
-
-  [[nodiscard]] bool empty() const noexcept {
-    return by_block_.ids.empty();
-  }
-  /// Bytes this grid holds (its storage and build scratch).
-  [[nodiscard]] std::size_t capacity_bytes() const noexcept {
-    return by_block_.capacity_bytes() + by_cell_.capacity_bytes() +
-           (start_.capacity() + key_.capacity() + cell_start_.capacity() + fill_.capacity()) *
-               sizeof(std::uint32_t) +
-           points_.capacity() * sizeof(Point) + occupied_.capacity();
-  }
-  [[nodiscard]] const Eigen::Vector3d& origin() const noexcept {
-    return origin_;
   }
 
   /// Query in grid-local coordinates (point - origin()), in float.
@@ -304,36 +123,6 @@ class NnGrid {
   }
 
  private:
-  // A typical nearest-neighbour distance: the points occupy K cells of a coarse grid (64 along
-  // the longest side); spread over them, each point has an area of K c^2 / n, so the spacing
-  // is about c sqrt(K / n). Right for sampled surfaces (what depth cameras give), within a
-  // small factor for curves and volumes, which only changes the cell size, never a result.
-  template <point_cloud Cloud>
-  double estimate_spacing(const Cloud& cloud, std::span<const std::uint32_t> ids,
-                          const Eigen::Vector3d& lo, const Eigen::Vector3d& extent) {
-    const double c = extent.maxCoeff() / 64.0;
-    std::array<int, 3> dims{};
-    for (int a = 0; a < 3; ++a) {
-      dims[static_cast<std::size_t>(a)] = std::min(64, static_cast<int>(extent[a] / c) + 1);
-    }
-    auto& occupied = occupied_;
-    occupied.assign(static_cast<std::size_t>(dims[0]) * dims[1] * dims[2], 0);
-    std::size_t k = 0;
-    for (const std::uint32_t id : ids) {
-      const Eigen::Vector3d p = (point3d(cloud, id) - lo) / c;
-      const int x = std::min(dims[0] - 1, static_cast<int>(p.x()));
-      const int y = std::min(dims[1] - 1, static_cast<int>(p.y()));
-      const int z = std::min(dims[2] - 1, static_cast<int>(p.z()));
-      auto& o = occupied[(static_cast<std::size_t>(z) * static_cast<std::size_t>(dims[1]) +
-                          static_cast<std::size_t>(y)) *
-                             static_cast<std::size_t>(dims[0]) +
-                         static_cast<std::size_t>(x)];
-      k += o == 0 ? 1 : 0;
-      o = 1;
-    }
-    return c * std::sqrt(static_cast<double>(k) / static_cast<double>(ids.size()));
-  }
-
   // Cells are this many typical spacings wide; a wide query may visit this many blocks.
   // (Larger cells scan more points per query but leave fewer queries to the rows of cells.)
   static constexpr double cells_per_spacing = 4.5;
@@ -348,7 +137,6 @@ class NnGrid {
 #else
   static constexpr int simd_lanes = 4;
 #endif
-  static constexpr std::uint32_t pad = 16;  // points per scan step (at most), and far sentinels
 
   // Scans the blocks in [x0, x1] x [y0, y1] x [z0, z1] (clipped to the grid) that can hold a
   // point closer than the current best, leaving out the cube of radius `skip` blocks around
@@ -453,210 +241,22 @@ class NnGrid {
     }
     return true;
   }
-  // Distance along an axis from v to cell i (the outer cells reach on past the grid: points
-  // are clamped into them).
-  [[nodiscard]] float cell_gap(float v, int i, int axis) const {
-    const float lo = static_cast<float>(i) * cell_;
-    const float hi = lo + cell_;
-    if (v < lo && i > 0)
-      return lo - v;
-    if (v > hi && i < cells_[static_cast<std::size_t>(axis)] - 1)
-      return v - hi;
-    return 0.0f;
-  }
 
-  // floor without a libm call (std::floor is one on baseline x86-64, which lacks SSE4.1);
-  // clamped so that far-away queries cannot overflow the int.
-  [[nodiscard]] static int floor_int(float v) {
-    const float c = std::clamp(v, -1e8f, 1e8f);
-    const int i = static_cast<int>(c);
-    return i - (c < static_cast<float>(i) ? 1 : 0);
-  }
-  [[nodiscard]] std::size_t corner_index(int x, int y, int z) const {
-    return (static_cast<std::size_t>(z) * static_cast<std::size_t>(corners_[1]) +
-            static_cast<std::size_t>(y)) *
-               static_cast<std::size_t>(corners_[0]) +
-           static_cast<std::size_t>(x);
-  }
-  // The 8 corners of a cell, as offsets from its lowest corner.
-  [[nodiscard]] std::array<std::size_t, 8> offsets() const {
-    const std::size_t sx = 1;
-    const std::size_t sy = static_cast<std::size_t>(corners_[0]);
-    const std::size_t sz = sy * static_cast<std::size_t>(corners_[1]);
-    return {0, sx, sy, sx + sy, sz, sz + sx, sz + sy, sz + sx + sy};
-  }
-  // Block b (the even corner 2b) spans [(2b - 1) c, (2b + 1) c) along an axis.
-  [[nodiscard]] int block_of(float v) const {
-    return floor_int((v * inv_cell_ + 1.0f) * 0.5f);
-  }
-  [[nodiscard]] int last_block(int axis) const {
-    return (corners_[static_cast<std::size_t>(axis)] - 1) / 2;
-  }
-  [[nodiscard]] float block_gap(float v, int b) const {
-    const float lo = static_cast<float>(2 * b - 1) * cell_;
-    const float hi = lo + 2.0f * cell_;
-    return v < lo ? lo - v : (v > hi ? v - hi : 0.0f);
-  }
-
-  // Points by slot, structure of arrays, ending in `pad` far sentinels.
-  struct Slots {
-    std::vector<float> xs, ys, zs;
-    std::vector<std::uint32_t> ids;  // cloud index
-    void clear() {
-      xs.clear();
-      ys.clear();
-      zs.clear();
-      ids.clear();
-    }
-    [[nodiscard]] std::size_t capacity_bytes() const noexcept {
-      return (xs.capacity() + ys.capacity() + zs.capacity()) * sizeof(float) +
-             ids.capacity() * sizeof(std::uint32_t);
-    }
-  };
-
-  // Scans slots [first, last) of `s` `A W` at a time (W lanes, A accumulators: two for the
-  // long block runs, one for the short cell runs). Reading past `last` is harmless: those are
-  // real points, and a real point can only be a correct, closer candidate; the arrays end with
-  // `pad` far sentinels. The index is looked for only at the end, from the lane minima; ties go
-  // to the lowest slot.
+  // The nearest of slots [first, last) of `s` strictly closer than best_d2 (nn_scan.hpp).
   template <int A>
   void scan(const Slots& s, const Query& q, std::uint32_t first, std::uint32_t last, float& best_d2,
             Point& best) const {
+    std::size_t k = 0;
 #if HANDPOSE_NN_GRID_DISPATCH
     if (wide_) {
-      scan_avx2<A>(s, q, first, last, best_d2, best);
+      if (nn_scan_avx2<A>(s, q, first, last, best_d2, k))
+        best = Point{s.xs[k], s.ys[k], s.zs[k], s.ids[k]};
       return;
     }
 #endif
-    scan_lanes<simd_lanes, A>(s, q, first, last, best_d2, best);
+    if (nn_scan_lanes<simd_lanes, A>(s, q, first, last, best_d2, k))
+      best = Point{s.xs[k], s.ys[k], s.zs[k], s.ids[k]};
   }
-
-#if HANDPOSE_NN_GRID_DISPATCH
-  // The same scan compiled for AVX2 (8 lanes), chosen at run time when the CPU has it: the
-  // library itself is built for the baseline ISA.
-  template <int A>
-  __attribute__((target("avx2"), noinline)) void scan_avx2(const Slots& s, const Query& q,
-                                                           std::uint32_t first, std::uint32_t last,
-                                                           float& best_d2, Point& best) const {
-    scan_lanes<8, A>(s, q, first, last, best_d2, best);
-  }
-#endif
-
-  template <int W, int A>
-  [[gnu::always_inline]] inline void scan_lanes(const Slots& s, const Query& q, std::uint32_t first,
-                                                std::uint32_t last, float& best_d2,
-                                                Point& best) const {
-    using vf = typename NnGridLanes<W>::f;
-    using vi = typename NnGridLanes<W>::i;
-    static constexpr std::int32_t iota[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
-    vi lane;
-    std::memcpy(&lane, iota, sizeof lane);
-    const vf qx = vf{} + q.x;  // broadcasts
-    const vf qy = vf{} + q.y;
-    const vf qz = vf{} + q.z;
-    static_assert(A == 1 || A == 2);
-    vf vmin[A];
-    vi slot[A];
-    vi cur[A];
-    for (int h = 0; h < A; ++h) {
-      vmin[h] = vf{} + best_d2;
-      slot[h] = vi{} - 1;
-      cur[h] = lane + static_cast<std::int32_t>(first + static_cast<std::uint32_t>(h * W));
-    }
-    const vi step = vi{} + A * W;
-    for (std::uint32_t a = first; a < last; a += A * W) {
-      for (int h = 0; h < A; ++h) {
-        vf x, y, z;
-        std::memcpy(&x, s.xs.data() + a + static_cast<std::uint32_t>(h * W), sizeof x);
-        std::memcpy(&y, s.ys.data() + a + static_cast<std::uint32_t>(h * W), sizeof y);
-        std::memcpy(&z, s.zs.data() + a + static_cast<std::uint32_t>(h * W), sizeof z);
-        x -= qx;
-        y -= qy;
-        z -= qz;
-        const vf d2 = x * x + y * y + z * z;
-        const vi lt = d2 < vmin[h];  // all ones where closer
-        vmin[h] = reinterpret_cast<vf>((reinterpret_cast<vi>(d2) & lt) |
-                                       (reinterpret_cast<vi>(vmin[h]) & ~lt));
-        slot[h] = (cur[h] & lt) | (slot[h] & ~lt);
-        cur[h] += step;
-      }
-    }
-    // The lane minima, reduced in registers (a scalar pass over the lanes, with a branch
-    // each, cost a third of the scan). A lane that found nothing still holds the bound, so
-    // the minimum is below best_d2 only when some point is; ties go to the lowest slot.
-    vf m = vmin[0];
-    vi sl = slot[0];
-    for (int h = 1; h < A; ++h) {
-      const vi take = (vmin[h] < m) | ((vmin[h] == m) & (slot[h] < sl));
-      m = reinterpret_cast<vf>((reinterpret_cast<vi>(vmin[h]) & take) |
-                               (reinterpret_cast<vi>(m) & ~take));
-      sl = (slot[h] & take) | (sl & ~take);
-    }
-    vf all = m;
-    lanes_min(all);
-    if (!(all[0] < best_d2))
-      return;
-    const vi at = m == all;
-    vi lowest = (sl & at) | ((vi{} + std::numeric_limits<std::int32_t>::max()) & ~at);
-    lanes_min(lowest);
-    const auto k = static_cast<std::size_t>(lowest[0]);
-    best_d2 = all[0];
-    best = Point{s.xs[k], s.ys[k], s.zs[k], s.ids[k]};
-  }
-
-  // Sets every lane of v to the minimum of its lanes (float or int32 lanes, 4 or 8 of them).
-  // In place: a vector passed by value would change the ABI of this baseline-ISA function.
-  template <class V>
-  [[gnu::always_inline]] static inline void lanes_min(V& v) {
-    constexpr std::size_t lanes = sizeof(V) / 4;
-    static_assert(lanes == 4 || lanes == 8);
-    V b;
-    const auto take_min = [&v, &b] {
-      const auto lt = b < v;
-      using M = decltype(lt);
-      v = reinterpret_cast<V>((reinterpret_cast<const M&>(b) & lt) |
-                              (reinterpret_cast<const M&>(v) & ~lt));
-    };
-    if constexpr (lanes == 8) {
-      shuffled<4, 5, 6, 7, 0, 1, 2, 3>(v, b);
-      take_min();
-      shuffled<2, 3, 0, 1, 6, 7, 4, 5>(v, b);
-      take_min();
-      shuffled<1, 0, 3, 2, 5, 4, 7, 6>(v, b);
-      take_min();
-    } else {
-      shuffled<2, 3, 0, 1>(v, b);
-      take_min();
-      shuffled<1, 0, 3, 2>(v, b);
-      take_min();
-    }
-  }
-  // out = v with its lanes in the order I... (GCC before 12 lacks __builtin_shufflevector).
-  template <int... I, class V>
-  [[gnu::always_inline]] static inline void shuffled(const V& v, V& out) {
-#if defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 12)
-    out = __builtin_shufflevector(v, v, I...);
-#else
-    using Mask = typename NnGridLanes<static_cast<int>(sizeof(V) / 4)>::i;
-    out = __builtin_shuffle(v, Mask{I...});
-#endif
-  }
-
-  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
-  float cell_ = 1.0f;
-  float inv_cell_ = 1.0f;
-  [[maybe_unused]] bool wide_ = false;  // scan with AVX2 (read only where dispatching)
-  std::array<int, 3> cells_{0, 0, 0};
-  std::array<float, 3> extent_{0.0f, 0.0f, 0.0f};  // bounding box of the points, grid-local
-  std::array<int, 3> corners_{0, 0, 0};
-  std::vector<std::uint32_t> start_;  // corner k's block holds slots [start_[k], start_[k + 1])
-  Slots by_block_;                    // grid-local points, by block
-  Slots
-      by_cell_;  // the same, each once, by cell: cell k holds [cell_start_[k], cell_start_[k + 1])
-  // Build scratch, kept for the next build (fresh pages cost more than the build itself).
-  std::vector<Point> points_;
-  std::vector<std::uint32_t> key_, cell_start_, fill_;
-  std::vector<std::uint8_t> occupied_;
 };
 
 }  // namespace handpose::detail
