@@ -101,6 +101,71 @@ namespace detail {
   return std::sqrt(f * r.rmse * r.rmse + (1.0 - f) * max_d * max_d);
 }
 
+/// Restart r's initial pose: a rotation drawn within max_rotation about the model's centroid,
+/// which is placed at c0 with a Gaussian offset of translation_sigma, from orientation R0.
+/// One stream per restart: the draws do not depend on which thread runs it.
+[[nodiscard]] inline Eigen::Isometry3d restart_start(const StochasticIcpParams& params,
+                                                     std::size_t r, const Eigen::Matrix3d& R0,
+                                                     const Eigen::Vector3d& c0,
+                                                     const Eigen::Vector3d& centroid) {
+  Rng rng(splitmix64(params.seed + r));
+  const Eigen::Matrix3d Rr = rng.rotation_within(params.max_rotation);
+  const double sx = rng.normal();
+  const double sy = rng.normal();
+  const double sz = rng.normal();
+  const Eigen::Vector3d s = params.translation_sigma * Eigen::Vector3d(sx, sy, sz);
+  Eigen::Isometry3d T0 = Eigen::Isometry3d::Identity();
+  T0.linear() = Rr * R0;
+  T0.translation() = c0 + s - T0.linear() * centroid;
+  return T0;
+}
+
+/// The restart closest to the data by restart_score(), ties to the lowest index, and its score.
+[[nodiscard]] inline std::pair<std::size_t, double> best_restart(
+    const std::vector<IcpResult>& results, double max_d) {
+  std::size_t best = 0;
+  double best_score = std::numeric_limits<double>::infinity();
+  for (std::size_t r = 0; r < results.size(); ++r) {
+    const double score = restart_score(results[r], max_d);
+    if (score < best_score) {
+      best_score = score;
+      best = r;
+    }
+  }
+  return {best, best_score};
+}
+
+/// Screening (beyond the paper): of the screened restarts, only the keep_restarts with the
+/// lowest scores run the rest of their restart_iterations; the others are dropped. Decided
+/// after all restarts are screened, so the choice does not depend on the thread count.
+template <point_cloud Data>
+void finish_kept_restarts(const IcpModel& model, const IcpTarget<Data>& target,
+                          const StochasticIcpParams& params, int screened_iterations,
+                          std::vector<IcpResult>& results) {
+  const std::size_t restarts = results.size();
+  std::vector<std::size_t> order(restarts);
+  for (std::size_t r = 0; r < restarts; ++r)
+    order[r] = r;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return restart_score(results[a], params.max_correspondence_distance) <
+           restart_score(results[b], params.max_correspondence_distance);
+  });
+  const auto kept = static_cast<std::size_t>(params.keep_restarts);
+  for (std::size_t k = kept; k < restarts; ++k)
+    results[order[k]].status = Status::too_few_points;  // dropped: never selected
+  const IcpParams rest = params.icp_params(params.restart_iterations - screened_iterations);
+  for_each_block(
+      kept, 1, params.num_threads, [&](std::size_t first, std::size_t last, std::size_t) {
+        IcpWorkspace ws;
+        for (std::size_t k = first; k < last; ++k) {
+          const std::size_t r = order[k];
+          if (results[r].status != Status::ok)
+            continue;
+          results[r] = target.align(model, results[r].T_target_source, rest, ws, FarQueries::tree);
+        }
+      });
+}
+
 template <point_cloud Data>
 IcpResult stochastic_icp_impl(const IcpModel& full, const IcpTarget<Data>& target,
                               const StochasticIcpParams& params, const Eigen::Isometry3d* prior) {
@@ -125,9 +190,7 @@ IcpResult stochastic_icp_impl(const IcpModel& full, const IcpTarget<Data>& targe
 
   const auto restarts = static_cast<std::size_t>(params.restarts);
   std::vector<IcpResult> results(restarts);
-  // Screening (beyond the paper): every restart first runs screen_iterations; only the
-  // keep_restarts with the lowest scores run the rest of their restart_iterations. Decided
-  // after all restarts are screened, so the choice does not depend on the thread count.
+  // Every restart first runs screen_iterations when screening keeps only some of them.
   const bool screening = params.keep_restarts > 0 &&
                          static_cast<std::size_t>(params.keep_restarts) < restarts &&
                          params.screen_iterations < params.restart_iterations;
@@ -137,54 +200,13 @@ IcpResult stochastic_icp_impl(const IcpModel& full, const IcpTarget<Data>& targe
       restarts, 1, params.num_threads, [&](std::size_t first, std::size_t last, std::size_t) {
         IcpWorkspace ws;
         for (std::size_t r = first; r < last; ++r) {
-          // One stream per restart: the draws do not depend on which thread runs it.
-          Rng rng(splitmix64(params.seed + r));
-          const Eigen::Matrix3d Rr = rng.rotation_within(params.max_rotation);
-          const double sx = rng.normal();
-          const double sy = rng.normal();
-          const double sz = rng.normal();
-          const Eigen::Vector3d s = params.translation_sigma * Eigen::Vector3d(sx, sy, sz);
-          Eigen::Isometry3d T0 = Eigen::Isometry3d::Identity();
-          T0.linear() = Rr * R0;
-          T0.translation() = c0 + s - T0.linear() * full.centroid;
+          const Eigen::Isometry3d T0 = restart_start(params, r, R0, c0, full.centroid);
           results[r] = target.align(restart_model, T0, first_params, ws, FarQueries::tree);
         }
       });
-  if (screening) {
-    std::vector<std::size_t> order(restarts);
-    for (std::size_t r = 0; r < restarts; ++r)
-      order[r] = r;
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      return restart_score(results[a], params.max_correspondence_distance) <
-             restart_score(results[b], params.max_correspondence_distance);
-    });
-    const auto kept = static_cast<std::size_t>(params.keep_restarts);
-    for (std::size_t k = kept; k < restarts; ++k) {
-      results[order[k]].status = Status::too_few_points;  // dropped: never selected
-    }
-    const IcpParams rest = params.icp_params(params.restart_iterations - first_iterations);
-    for_each_block(kept, 1, params.num_threads,
-                   [&](std::size_t first, std::size_t last, std::size_t) {
-                     IcpWorkspace ws;
-                     for (std::size_t k = first; k < last; ++k) {
-                       const std::size_t r = order[k];
-                       if (results[r].status != Status::ok)
-                         continue;
-                       results[r] = target.align(restart_model, results[r].T_target_source, rest, ws,
-                                                FarQueries::tree);
-                     }
-                   });
-  }
-  // The restart closest to the data; ties go to the lowest index.
-  std::size_t best = 0;
-  double best_score = std::numeric_limits<double>::infinity();
-  for (std::size_t r = 0; r < restarts; ++r) {
-    const double score = restart_score(results[r], params.max_correspondence_distance);
-    if (score < best_score) {
-      best_score = score;
-      best = r;
-    }
-  }
+  if (screening)
+    finish_kept_restarts(restart_model, target, params, first_iterations, results);
+  const auto [best, best_score] = best_restart(results, params.max_correspondence_distance);
   if (!std::isfinite(best_score)) {
     failed.status = results[0].status;
     return failed;
