@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <handpose/core/random.hpp>
 #include <handpose/synth/primitives.hpp>
+#include <handpose/synth/raycast.hpp>
 
 namespace handpose::synth {
 
@@ -157,80 +158,6 @@ class GaussianTable {
   std::array<double, knots + 1> q_{};
 };
 
-/// Primitives binned by the screen tiles their bounding spheres cover, in CSR form; the
-/// unbounded ones (infinite planes, or anything reaching behind the eye) are tested everywhere.
-struct TileBins {
-  static constexpr int tile = 16;
-  int tiles_x = 0, tiles_y = 0;
-  std::vector<std::uint32_t> start;  // per tile + 1
-  std::vector<std::uint16_t> items;
-  std::vector<std::uint16_t> everywhere;
-
-  [[nodiscard]] std::pair<const std::uint16_t*, const std::uint16_t*> at(int u, int v) const {
-    const int t = (v / tile) * tiles_x + u / tile;
-    return {items.data() + start[static_cast<std::size_t>(t)],
-            items.data() + start[static_cast<std::size_t>(t) + 1]};
-  }
-};
-
-/// Bins for an eye at `eye` (on the camera's x axis) looking along +z with the camera's
-/// intrinsics; footprints widened by `margin` pixels.
-inline TileBins bin_primitives(const std::vector<Primitive>& prims, int width, int height,
-                               double fx, double fy, double cx, double cy, double eye_x,
-                               double margin) {
-  TileBins b;
-  b.tiles_x = (width + TileBins::tile - 1) / TileBins::tile;
-  b.tiles_y = (height + TileBins::tile - 1) / TileBins::tile;
-  const auto tiles = static_cast<std::size_t>(b.tiles_x * b.tiles_y);
-  struct Rect {
-    int x0, x1, y0, y1;
-  };
-  std::vector<Rect> rects(prims.size(), Rect{1, 0, 1, 0});
-  for (std::size_t k = 0; k < prims.size(); ++k) {
-    const auto [c0, r] = prims[k].bounding_sphere();
-    const Eigen::Vector3d c(c0.x() - eye_x, c0.y(), c0.z());
-    if (!std::isfinite(r) || c.z() - r < 1e-3) {
-      b.everywhere.push_back(static_cast<std::uint16_t>(k));
-      continue;
-    }
-    // x / z over the sphere's bounding box is extreme at its corners.
-    const double zn = c.z() - r, zf = c.z() + r;
-    const double u0 = cx + fx * std::min((c.x() - r) / zn, (c.x() - r) / zf) - margin;
-    const double u1 = cx + fx * std::max((c.x() + r) / zn, (c.x() + r) / zf) + margin;
-    const double v0 = cy + fy * std::min((c.y() - r) / zn, (c.y() - r) / zf) - margin;
-    const double v1 = cy + fy * std::max((c.y() + r) / zn, (c.y() + r) / zf) + margin;
-    if (u1 < 0.0 || v1 < 0.0 || u0 > width - 1.0 || v0 > height - 1.0)
-      continue;  // off screen
-    const auto tx = [&](double u) {
-      return std::clamp(static_cast<int>(std::floor(u)) / TileBins::tile, 0, b.tiles_x - 1);
-    };
-    const auto ty = [&](double v) {
-      return std::clamp(static_cast<int>(std::floor(v)) / TileBins::tile, 0, b.tiles_y - 1);
-    };
-    rects[k] = {tx(std::max(u0, 0.0)), tx(u1), ty(std::max(v0, 0.0)), ty(v1)};
-  }
-  b.start.assign(tiles + 1, 0);
-  for (const Rect& rc : rects) {
-    for (int y = rc.y0; y <= rc.y1; ++y) {
-      for (int x = rc.x0; x <= rc.x1; ++x)
-        ++b.start[static_cast<std::size_t>(y * b.tiles_x + x) + 1];
-    }
-  }
-  for (std::size_t t = 0; t < tiles; ++t)
-    b.start[t + 1] += b.start[t];
-  b.items.resize(b.start[tiles]);
-  std::vector<std::uint32_t> fill(b.start.begin(), b.start.end() - 1);
-  for (std::size_t k = 0; k < prims.size(); ++k) {
-    const Rect& rc = rects[k];
-    for (int y = rc.y0; y <= rc.y1; ++y) {
-      for (int x = rc.x0; x <= rc.x1; ++x)
-        b.items[fill[static_cast<std::size_t>(y * b.tiles_x + x)]++] =
-            static_cast<std::uint16_t>(k);
-    }
-  }
-  return b;
-}
-
 }  // namespace detail
 
 /// A virtual depth camera; default-constructed it is a Kinect v1 (640 x 480, fx = fy = 575.8,
@@ -288,61 +215,12 @@ struct DepthCamera {
     const SensorModel& s = sensor;
     const double lateral = s.lateral_sigma_px * s.noise_scale;
     // The table's deviates stay within 3.8 sigma: a footprint margin that covers every jitter.
-    const double margin = 1.0 + 3.8 * lateral;
-    const auto cam_bins = detail::bin_primitives(prims, width, height, fx, fy, cx, cy, 0.0, margin);
-    const auto proj_bins =
-        s.shadows ? detail::bin_primitives(prims, width, height, fx, fy, cx, cy, s.baseline, 1.0)
-                  : detail::TileBins{};
+    const detail::Raycaster caster(prims, width, height, fx, fy, cx, cy, 1.0 + 3.8 * lateral,
+                                   s.shadows, s.baseline);
     const detail::GaussianTable gauss;
     const double cos_max = std::cos(s.max_incidence_deg * std::numbers::pi / 180.0);
     const bool grazing = s.max_incidence_deg < 90.0;
-    const Eigen::Vector3d origin = Eigen::Vector3d::Zero();
-    const Eigen::Vector3d projector(s.baseline, 0.0, 0.0);
     const double inv_fx = 1.0 / fx, inv_fy = 1.0 / fy;
-
-    struct Bound {
-      Eigen::Vector3d c;
-      double r, r2;
-    };
-    std::vector<Bound> bounds;
-    bounds.reserve(prims.size());
-    for (const auto& pr : prims) {
-      const auto [c, r] = pr.bounding_sphere();
-      bounds.push_back({c, r * (1.0 + 1e-9) + 1e-9,
-                        std::isfinite(r) ? r * r * (1.0 + 1e-8) + 1e-12
-                                         : std::numeric_limits<double>::infinity()});
-    }
-    // Whether the ray o + t d, t in (1e-9, t_max), may hit primitive k: its bounding sphere.
-    const auto may_hit = [&](std::uint16_t k, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                             double t_max) {
-      const Bound& bs = bounds[k];
-      if (!(bs.r2 < std::numeric_limits<double>::infinity()))
-        return true;
-      const Eigen::Vector3d oc = bs.c - o;
-      const double b = oc.dot(d);
-      return !(oc.squaredNorm() - b * b > bs.r2 || b - bs.r > t_max || b + bs.r < 0.0);
-    };
-    // Calls fn(k) for the primitives a ray through pixel (u, v) of `bins` may hit (all of them
-    // when the pixel is off the image); fn returns true to stop.
-    const auto candidates = [&](const detail::TileBins& bins, int u, int v, const auto& fn) {
-      for (const std::uint16_t k : bins.everywhere) {
-        if (fn(k))
-          return;
-      }
-      if (u >= 0 && v >= 0 && u < width && v < height) {
-        const auto [b, e] = bins.at(u, v);
-        for (const std::uint16_t* k = b; k != e; ++k) {
-          if (fn(*k))
-            return;
-        }
-      } else {
-        for (std::size_t k = 0; k < prims.size(); ++k) {
-          if (fn(static_cast<std::uint16_t>(k)))
-            return;
-        }
-      }
-    };
-
     for (int v = 0; v < height; ++v) {
       for (int u = 0; u < width; ++u) {
         const auto i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) +
@@ -356,67 +234,15 @@ struct DepthCamera {
         const Eigen::Vector3d ray((u + ju - cx) * inv_fx, (v + jv - cy) * inv_fy, 1.0);
         const Eigen::Vector3d d = ray * (1.0 / std::sqrt(ray.squaredNorm()));
         Hit hit;
-        int k = -1;
-        candidates(cam_bins, u, v, [&](std::uint16_t j) {
-          if (may_hit(j, origin, d, hit.t)) {
-            if (const auto h = prims[j].intersect(origin, d, 1e-9, hit.t)) {
-              hit = *h;
-              k = j;
-            }
-          }
-          return false;
-        });
+        const int k = caster.nearest(u, v, d, hit);
         if (k < 0)
           continue;
         if (grazing && std::abs(hit.normal.dot(d)) < cos_max)
           continue;
         const Eigen::Vector3d P = hit.t * d;
-        if (s.shadows) {
-          // A convex solid shadows its own points that face away from the projector; a plane
-          // never does. Any other primitive between the projector and P shadows P.
-          if (prims[static_cast<std::size_t>(k)].shape() != Primitive::Shape::plane &&
-              hit.normal.dot(projector - P) <= 0.0)
-            continue;
-          // P seen from the projector: the same image row, shifted left by the disparity
-          // (P lies on the ray through (u + ju, v + jv)).
-          const double pu_f = u + ju - fx * s.baseline / P.z();
-          const double pv_f = v + jv;
-          // Floor of a pixel coordinate (any negative one is off the image anyway).
-          const auto pixel = [](double x) {
-            return x >= 0.0 && x < 1e9 ? static_cast<int>(x) : -1;
-          };
-          const int pu = pixel(pu_f);
-          const int pv = pixel(pv_f);
-          // The direction to P is normalised only when some primitive may be in the way.
-          Eigen::Vector3d e = Eigen::Vector3d::Zero();
-          double t_max = 0.0;
-          bool blocked = false;
-          candidates(proj_bins, pu, pv, [&](std::uint16_t j) {
-            if (j == k)
-              return false;
-            if (t_max == 0.0) {
-              e = P - projector;
-              const double L = std::sqrt(e.squaredNorm());
-              e *= 1.0 / L;
-              t_max = L * (1.0 - 1e-7) - 1e-5;
-            }
-            blocked = may_hit(j, projector, e, t_max) &&
-                      prims[j].intersect(projector, e, 1e-9, t_max).has_value();
-            return blocked;
-          });
-          if (blocked)
-            continue;
-        }
-        double z = P.z();
-        z += s.noise_scale * s.axial_sigma(z) * gauss(static_cast<std::uint32_t>(h2 >> 32));
-        if (s.quantise && z > 0.0) {
-          const double disparity = fx * s.baseline / z;
-          // Rounded to the nearest step (disparity > 0: truncation after + 0.5 is the floor).
-          const double q =
-              static_cast<double>(static_cast<std::int64_t>(disparity / s.disparity_step + 0.5)) *
-              s.disparity_step;
-          z = q > 0.0 ? fx * s.baseline / q : std::numeric_limits<double>::infinity();
-        }
+        if (s.shadows && in_shadow(caster, prims, k, hit, P, u + ju, v + jv))
+          continue;
+        const double z = measured_depth(P.z(), h2, gauss);
         if (!(z >= min_range && z <= max_range))
           continue;
         if (s.hole_rate > 0.0 &&
@@ -429,6 +255,41 @@ struct DepthCamera {
       }
     }
     return f;
+  }
+
+ private:
+  /// Whether the projector's pattern cannot reach P, the hit of primitive k seen through the
+  /// (jittered) pixel (u, v): a convex solid shadows its own points that face away from the
+  /// projector (a plane never does); any other primitive between the projector and P shadows P.
+  [[nodiscard]] bool in_shadow(const detail::Raycaster& caster, const std::vector<Primitive>& prims,
+                               int k, const Hit& hit, const Eigen::Vector3d& P, double u,
+                               double v) const {
+    if (prims[static_cast<std::size_t>(k)].shape() != Primitive::Shape::plane &&
+        hit.normal.dot(caster.projector() - P) <= 0.0)
+      return true;
+    // P seen from the projector: the same image row, shifted left by the disparity.
+    const double pu_f = u - fx * sensor.baseline / P.z();
+    const double pv_f = v;
+    // Floor of a pixel coordinate (any negative one is off the image anyway).
+    const auto pixel = [](double x) { return x >= 0.0 && x < 1e9 ? static_cast<int>(x) : -1; };
+    return caster.blocked_from_projector(k, P, pixel(pu_f), pixel(pv_f));
+  }
+
+  /// The depth the sensor reports for a true depth z [m]: axial noise (from the random bits
+  /// h2), then the disparity quantisation.
+  [[nodiscard]] double measured_depth(double z, std::uint64_t h2,
+                                      const detail::GaussianTable& gauss) const {
+    const SensorModel& s = sensor;
+    z += s.noise_scale * s.axial_sigma(z) * gauss(static_cast<std::uint32_t>(h2 >> 32));
+    if (s.quantise && z > 0.0) {
+      const double disparity = fx * s.baseline / z;
+      // Rounded to the nearest step (disparity > 0: truncation after + 0.5 is the floor).
+      const double q =
+          static_cast<double>(static_cast<std::int64_t>(disparity / s.disparity_step + 0.5)) *
+          s.disparity_step;
+      z = q > 0.0 ? fx * s.baseline / q : std::numeric_limits<double>::infinity();
+    }
+    return z;
   }
 };
 

@@ -200,78 +200,92 @@ class Primitive {
         sphere_hits(o, d, b_, radius_, take);
         break;
       }
-      case Shape::cylinder: {
+      case Shape::cylinder:
         cylinder_body(o, d, take);
-        const Eigen::Vector3d axis = (b_ - a_).normalized();
-        for (const auto& [c, n] : {std::pair{a_, Eigen::Vector3d(-axis)}, std::pair{b_, axis}}) {
-          const double dn = d.dot(n);
-          if (std::abs(dn) < 1e-15)
-            continue;
-          const double t = (c - o).dot(n) / dn;
-          if ((o + t * d - c).squaredNorm() <= radius_ * radius_)
-            take(t, n);
-        }
+        cylinder_caps(o, d, take);
         break;
-      }
-      case Shape::ellipsoid: {
-        // A unit sphere in the scaled frame; the same t.
-        const Eigen::Vector3d ol = (R_.transpose() * (o - a_)).cwiseQuotient(half_);
-        const Eigen::Vector3d dl = (R_.transpose() * d).cwiseQuotient(half_);
-        const double A = dl.squaredNorm();
-        const double B = ol.dot(dl);
-        const double C = ol.squaredNorm() - 1.0;
-        const double disc = B * B - A * C;
-        if (disc < 0.0)
-          break;
-        const double s = std::sqrt(disc);
-        for (const double t : {(-B - s) / A, (-B + s) / A}) {
-          const Eigen::Vector3d pl = ol + t * dl;
-          take(t, (R_ * pl.cwiseQuotient(half_)).normalized());
-        }
+      case Shape::ellipsoid:
+        ellipsoid_hits(o, d, take);
         break;
-      }
       case Shape::plane:
         break;  // handled by intersect()
-      case Shape::box: {
-        const Eigen::Vector3d ol = R_.transpose() * (o - a_);
-        const Eigen::Vector3d dl = R_.transpose() * d;
-        double t0 = -std::numeric_limits<double>::infinity();
-        double t1 = std::numeric_limits<double>::infinity();
-        int axis0 = 0, axis1 = 0;
-        for (int k = 0; k < 3; ++k) {
-          if (std::abs(dl[k]) < 1e-15) {
-            if (std::abs(ol[k]) > half_[k])
-              return std::nullopt;
-            continue;
-          }
-          double ta = (-half_[k] - ol[k]) / dl[k];
-          double tb = (half_[k] - ol[k]) / dl[k];
-          if (ta > tb)
-            std::swap(ta, tb);
-          if (ta > t0) {
-            t0 = ta;
-            axis0 = k;
-          }
-          if (tb < t1) {
-            t1 = tb;
-            axis1 = k;
-          }
-        }
-        if (t0 > t1)
-          break;
-        const auto face = [&](int k, double t) {
-          Eigen::Vector3d n = Eigen::Vector3d::Zero();
-          n[k] = (ol[k] + t * dl[k]) > 0.0 ? 1.0 : -1.0;
-          return Eigen::Vector3d(R_ * n);
-        };
-        take(t0, face(axis0, t0));
-        take(t1, face(axis1, t1));
+      case Shape::box:
+        box_hits(o, d, take);
         break;
-      }
     }
     if (!found)
       return std::nullopt;
     return h;
+  }
+
+  /// The flat ends of a cylinder.
+  template <class Take>
+  void cylinder_caps(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Take& take) const {
+    const Eigen::Vector3d axis = (b_ - a_).normalized();
+    for (const auto& [c, n] : {std::pair{a_, Eigen::Vector3d(-axis)}, std::pair{b_, axis}}) {
+      const double dn = d.dot(n);
+      if (std::abs(dn) < 1e-15)
+        continue;
+      const double t = (c - o).dot(n) / dn;
+      if ((o + t * d - c).squaredNorm() <= radius_ * radius_)
+        take(t, n);
+    }
+  }
+
+  /// An ellipsoid: a unit sphere in the scaled frame, with the same t.
+  template <class Take>
+  void ellipsoid_hits(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Take& take) const {
+    const Eigen::Vector3d ol = (R_.transpose() * (o - a_)).cwiseQuotient(half_);
+    const Eigen::Vector3d dl = (R_.transpose() * d).cwiseQuotient(half_);
+    const double A = dl.squaredNorm();
+    const double B = ol.dot(dl);
+    const double C = ol.squaredNorm() - 1.0;
+    const double disc = B * B - A * C;
+    if (disc < 0.0)
+      return;
+    const double s = std::sqrt(disc);
+    for (const double t : {(-B - s) / A, (-B + s) / A}) {
+      const Eigen::Vector3d pl = ol + t * dl;
+      take(t, (R_ * pl.cwiseQuotient(half_)).normalized());
+    }
+  }
+
+  /// A box: the slab test in its frame, each hit with its face's normal.
+  template <class Take>
+  void box_hits(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Take& take) const {
+    const Eigen::Vector3d ol = R_.transpose() * (o - a_);
+    const Eigen::Vector3d dl = R_.transpose() * d;
+    double t0 = -std::numeric_limits<double>::infinity();
+    double t1 = std::numeric_limits<double>::infinity();
+    int axis0 = 0, axis1 = 0;
+    for (int k = 0; k < 3; ++k) {
+      if (std::abs(dl[k]) < 1e-15) {
+        if (std::abs(ol[k]) > half_[k])
+          return;
+        continue;
+      }
+      double ta = (-half_[k] - ol[k]) / dl[k];
+      double tb = (half_[k] - ol[k]) / dl[k];
+      if (ta > tb)
+        std::swap(ta, tb);
+      if (ta > t0) {
+        t0 = ta;
+        axis0 = k;
+      }
+      if (tb < t1) {
+        t1 = tb;
+        axis1 = k;
+      }
+    }
+    if (t0 > t1)
+      return;
+    const auto face = [&](int k, double t) {
+      Eigen::Vector3d n = Eigen::Vector3d::Zero();
+      n[k] = (ol[k] + t * dl[k]) > 0.0 ? 1.0 : -1.0;
+      return Eigen::Vector3d(R_ * n);
+    };
+    take(t0, face(axis0, t0));
+    take(t1, face(axis1, t1));
   }
 
  public:

@@ -206,6 +206,122 @@ inline double sweep(double s) {
   return 4.0 * s - 4.0;
 }
 
+/// Throws for a name sequence_names() does not list, naming those it does.
+inline void check_sequence_name(const std::string& n) {
+  if (std::find(sequence_names().begin(), sequence_names().end(), n) != sequence_names().end())
+    return;
+  std::string known;
+  for (const auto& s : sequence_names())
+    known += (known.empty() ? "" : ", ") + s;
+  throw std::invalid_argument("make_sequence: unknown sequence \"" + n + "\" (known: " + known +
+                              ")");
+}
+
+/// The small motions of a held gesture: a slow wobble of the hand about its centre at script
+/// time t [s].
+[[nodiscard]] inline Eigen::Isometry3d wobble(double t, double phase) {
+  constexpr double deg = std::numbers::pi / 180.0;
+  Eigen::Isometry3d W = Eigen::Isometry3d::Identity();
+  W.linear() = axis_rotation(Eigen::Vector3d::UnitY(), 6 * deg * std::sin(1.9 * t + phase)) *
+               axis_rotation(Eigen::Vector3d::UnitZ(), 4 * deg * std::sin(1.3 * t + phase));
+  W.translation() = Eigen::Vector3d(0.010 * std::sin(1.7 * t + phase), 0.008 * std::sin(1.1 * t),
+                                    0.006 * std::sin(0.9 * t + phase));
+  return W;
+}
+
+/// "static" and "gestures" at script phase s in [0, 1) and time t: the gesture (into truth)
+/// and the hand's pose, seen from its template's view at distance d.
+[[nodiscard]] inline Eigen::Isometry3d gesture_script(const std::string& n, double s, double t,
+                                                      double d, FrameTruth& truth) {
+  const auto& names =
+      n == "static" ? std::vector<std::string>{"palm", "gun", "fist"} : HandPose::names();
+  const auto k = std::min(names.size() - 1, static_cast<std::size_t>(s * names.size()));
+  truth.gesture = names[k];
+  Eigen::Isometry3d T_hand = template_view(truth.gesture, d);
+  if (k > 0) {
+    // A gesture seen from another view than the one before turns into it over the first 40%
+    // of its time (a hand turns; it does not jump).
+    const Eigen::Quaterniond from(template_view(names[k - 1], d).linear());
+    const Eigen::Quaterniond to(T_hand.linear());
+    const double u = std::clamp(
+        (s * static_cast<double>(names.size()) - static_cast<double>(k)) / 0.4, 0.0, 1.0);
+    T_hand.linear() = from.slerp(u, to).toRotationMatrix();
+  }
+  const Eigen::Isometry3d W = wobble(t, static_cast<double>(k));
+  T_hand.linear() = W.linear() * T_hand.linear();
+  T_hand.translation() += W.translation();
+  return T_hand;
+}
+
+/// "rotate" at phase s: the palm turning about the vertical axis to +-75 deg, then about the
+/// viewing axis, from the canonical view at distance d.
+[[nodiscard]] inline Eigen::Isometry3d rotate_script(double s, double d, FrameTruth& truth) {
+  constexpr double deg = std::numbers::pi / 180.0;
+  truth.gesture = "palm";
+  const bool first = s < 0.5;
+  const double a = 75 * deg * sweep(first ? 2 * s : 2 * s - 1);
+  const Eigen::Vector3d axis = first ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+  Eigen::Isometry3d T_hand = canonical_view(d);
+  T_hand.linear() = axis_rotation(axis, a) * T_hand.linear();
+  return T_hand;
+}
+
+/// The grasping scripts' fixed poses: the object in the hand's grasp, and at rest on the table.
+struct GraspScript {
+  bool ball = true;
+  Eigen::Isometry3d T_hand_object = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_rest = Eigen::Isometry3d::Identity();  ///< camera <- object, on the table
+};
+
+/// The ball rests on the table; the bottle lies on it (its axis horizontal), at distance d.
+[[nodiscard]] inline GraspScript grasp_script(const HandModel& model, bool ball,
+                                              const SequenceParams& p, double d, double table_y) {
+  GraspScript g;
+  g.ball = ball;
+  g.T_hand_object = grasp_placement(
+      model.joints(HandPose::named(ball ? "grasp_ball" : "grasp_bottle")), ball, p.objects, p.hand);
+  const double lift = ball ? p.objects.ball_radius : p.objects.bottle_radius;
+  g.T_rest.linear() = grasp_orientation() * g.T_hand_object.linear();
+  g.T_rest.translation() = Eigen::Vector3d(-0.05, table_y - lift, d);
+  return g;
+}
+
+/// "ball" and "bottle" at phase s: approach_1 [0, .25), approach_2 [.25, .45), approach_3
+/// [.45, .6), grasp [.6, .75), lift [.75, 1). The hand closes in along +x from 25 cm to
+/// contact; the object (into truth) moves with the hand once grasped.
+[[nodiscard]] inline Eigen::Isometry3d grasp_phase(const GraspScript& g, const std::string& n,
+                                                   double s, FrameTruth& truth) {
+  const Eigen::Isometry3d T_grasp_hand = g.T_rest * g.T_hand_object.inverse();
+  Eigen::Isometry3d T_object = g.T_rest;
+  double gap = 0.0;
+  bool holding = false;
+  const auto lerp = [](double a, double b, double u) {
+    return a + (b - a) * std::clamp(u, 0.0, 1.0);
+  };
+  if (s < 0.25) {
+    truth.gesture = "approach_1";
+    gap = lerp(0.25, 0.15, s / 0.25);
+  } else if (s < 0.45) {
+    truth.gesture = "approach_2";
+    gap = lerp(0.15, 0.08, (s - 0.25) / 0.2);
+  } else if (s < 0.6) {
+    truth.gesture = "approach_3";
+    gap = lerp(0.08, 0.04, (s - 0.45) / 0.15);
+  } else {
+    truth.gesture = g.ball ? "grasp_ball" : "grasp_bottle";
+    holding = true;
+    if (s >= 0.75)
+      T_object.translation().y() -= lerp(0.0, 0.15, (s - 0.75) / 0.25);
+  }
+  Eigen::Isometry3d T_hand =
+      holding ? Eigen::Isometry3d(T_object * g.T_hand_object.inverse()) : T_grasp_hand;
+  T_hand.translation().x() += gap;
+  T_hand.translation().y() -= gap * 0.3;
+  truth.object = n;
+  truth.T_camera_object = T_object;
+  return T_hand;
+}
+
 }  // namespace detail
 
 /// A named sequence at 30 Hz (see sequence_names()):
@@ -224,13 +340,7 @@ inline double sweep(double s) {
 [[nodiscard]] inline Sequence make_sequence(std::string_view name, const SequenceParams& p = {}) {
   p.validate();
   const std::string n(name);
-  if (std::find(sequence_names().begin(), sequence_names().end(), n) == sequence_names().end()) {
-    std::string known;
-    for (const auto& s : sequence_names())
-      known += (known.empty() ? "" : ", ") + s;
-    throw std::invalid_argument("make_sequence: unknown sequence \"" + n + "\" (known: " + known +
-                                ")");
-  }
+  detail::check_sequence_name(n);
   const HandModel model(p.hand);
   Sequence seq;
   seq.name = n;
@@ -238,9 +348,8 @@ inline double sweep(double s) {
   seq.camera = p.camera;
   seq.camera.sensor.noise_scale *= p.noise_scale;
   const double d = p.hand_distance;
-  const double wall = std::max(p.wall_distance, d + 0.2);
   const bool grasping = n == "ball" || n == "bottle";
-  const double table_y = 0.25;
+  const double table_y = 0.25;  // [m] the table's top below the optical axis
   int default_frames = 180;
   if (grasping)
     default_frames = 150;
@@ -251,96 +360,24 @@ inline double sweep(double s) {
                          : std::max(1, static_cast<int>(std::lround(default_frames / p.speed)));
   const double duration = default_frames / detail::frame_rate;  // [s] of script time
   constexpr double deg = std::numbers::pi / 180.0;
-
-  // The grasping script: the object's resting pose and the hand's grasp pose.
-  const bool ball = n == "ball";
-  Eigen::Isometry3d T_hand_object = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d T_rest = Eigen::Isometry3d::Identity();  // camera <- object, on the table
-  if (grasping) {
-    T_hand_object =
-        grasp_placement(model.joints(HandPose::named(ball ? "grasp_ball" : "grasp_bottle")), ball,
-                        p.objects, p.hand);
-    // The ball rests on the table; the bottle lies on it (its axis horizontal).
-    const double lift = ball ? p.objects.ball_radius : p.objects.bottle_radius;
-    T_rest.linear() = grasp_orientation() * T_hand_object.linear();
-    T_rest.translation() = Eigen::Vector3d(-0.05, table_y - lift, d);
-  }
-
+  const detail::GraspScript grasp =
+      grasping ? detail::grasp_script(model, n == "ball", p, d, table_y) : detail::GraspScript{};
+  SceneSpec spec;
+  spec.wall_distance = std::max(p.wall_distance, d + 0.2);
+  spec.table = grasping;
+  spec.table_height = table_y;
+  spec.table_near = d - 0.45;
   seq.frames.reserve(static_cast<std::size_t>(frames));
   for (int i = 0; i < frames; ++i) {
     const double s = frames > 1 ? static_cast<double>(i) / frames : 0.0;  // script phase [0, 1)
-    const double t = s * duration;                                        // script time [s]
     SequenceFrame f;
     f.index = i;
     f.time = i / detail::frame_rate;
     FrameTruth& truth = f.truth;
-    Eigen::Isometry3d T_hand = canonical_view(d);
-    // Small motions: a slow wobble of the hand about its centre.
-    const auto wobble = [&](double phase) {
-      Eigen::Isometry3d W = Eigen::Isometry3d::Identity();
-      W.linear() =
-          detail::axis_rotation(Eigen::Vector3d::UnitY(), 6 * deg * std::sin(1.9 * t + phase)) *
-          detail::axis_rotation(Eigen::Vector3d::UnitZ(), 4 * deg * std::sin(1.3 * t + phase));
-      W.translation() =
-          Eigen::Vector3d(0.010 * std::sin(1.7 * t + phase), 0.008 * std::sin(1.1 * t),
-                          0.006 * std::sin(0.9 * t + phase));
-      return W;
-    };
-    if (n == "static" || n == "gestures") {
-      const auto& names =
-          n == "static" ? std::vector<std::string>{"palm", "gun", "fist"} : HandPose::names();
-      const auto k = std::min(names.size() - 1, static_cast<std::size_t>(s * names.size()));
-      truth.gesture = names[k];
-      T_hand = template_view(truth.gesture, d);
-      if (k > 0) {
-        // A gesture seen from another view than the one before turns into it over the first
-        // 40% of its time (a hand turns; it does not jump).
-        const Eigen::Quaterniond from(template_view(names[k - 1], d).linear());
-        const Eigen::Quaterniond to(T_hand.linear());
-        const double u = std::clamp(
-            (s * static_cast<double>(names.size()) - static_cast<double>(k)) / 0.4, 0.0, 1.0);
-        T_hand.linear() = from.slerp(u, to).toRotationMatrix();
-      }
-      const Eigen::Isometry3d W = wobble(static_cast<double>(k));
-      T_hand.linear() = W.linear() * T_hand.linear();
-      T_hand.translation() += W.translation();
-    } else if (n == "rotate") {
-      truth.gesture = "palm";
-      const bool first = s < 0.5;
-      const double a = 75 * deg * detail::sweep(first ? 2 * s : 2 * s - 1);
-      const Eigen::Vector3d axis = first ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
-      T_hand.linear() = detail::axis_rotation(axis, a) * T_hand.linear();
-    } else {
-      // Phases: approach_1 [0, .25), approach_2 [.25, .45), approach_3 [.45, .6), grasp
-      // [.6, .75), lift [.75, 1). The hand closes in along +x from 25 cm to contact.
-      const Eigen::Isometry3d T_grasp_hand = T_rest * T_hand_object.inverse();
-      Eigen::Isometry3d T_object = T_rest;
-      double gap = 0.0;
-      bool holding = false;  // the script's grasp and lift: the object moves with the hand
-      const auto lerp = [](double a, double b, double u) {
-        return a + (b - a) * std::clamp(u, 0.0, 1.0);
-      };
-      if (s < 0.25) {
-        truth.gesture = "approach_1";
-        gap = lerp(0.25, 0.15, s / 0.25);
-      } else if (s < 0.45) {
-        truth.gesture = "approach_2";
-        gap = lerp(0.15, 0.08, (s - 0.25) / 0.2);
-      } else if (s < 0.6) {
-        truth.gesture = "approach_3";
-        gap = lerp(0.08, 0.04, (s - 0.45) / 0.15);
-      } else {
-        truth.gesture = ball ? "grasp_ball" : "grasp_bottle";
-        holding = true;
-        if (s >= 0.75)
-          T_object.translation().y() -= lerp(0.0, 0.15, (s - 0.75) / 0.25);
-      }
-      T_hand = holding ? Eigen::Isometry3d(T_object * T_hand_object.inverse()) : T_grasp_hand;
-      T_hand.translation().x() += gap;
-      T_hand.translation().y() -= gap * 0.3;
-      truth.object = n;
-      truth.T_camera_object = T_object;
-    }
+    const Eigen::Isometry3d T_hand = n == "static" || n == "gestures"
+                                         ? detail::gesture_script(n, s, s * duration, d, truth)
+                                     : n == "rotate" ? detail::rotate_script(s, d, truth)
+                                                     : detail::grasp_phase(grasp, n, s, truth);
     truth.T_camera_hand = T_hand;
     HandPose pose = HandPose::named(truth.gesture);
     // Reaching from the right, the wrist is extended so the forearm comes from the right and
@@ -351,15 +388,10 @@ inline double sweep(double s) {
     if (grasping) {
       // Touching: the hand's surface within 1 cm of the object's (where their clusters merge).
       const Scene hand = model.primitives(pose, false).transformed(T_hand);
-      const Scene object =
-          (ball ? make_ball(p.objects) : make_bottle(p.objects)).transformed(truth.T_camera_object);
+      const Scene object = (grasp.ball ? make_ball(p.objects) : make_bottle(p.objects))
+                               .transformed(truth.T_camera_object);
       truth.touching = detail::contact_gap(hand, object) < 0.01;
     }
-    SceneSpec spec;
-    spec.wall_distance = wall;
-    spec.table = grasping;
-    spec.table_height = table_y;
-    spec.table_near = d - 0.45;
     spec.pose = pose;
     spec.T_camera_hand = T_hand;
     spec.object = truth.object;
