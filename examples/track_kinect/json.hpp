@@ -1,0 +1,94 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+// track_kinect's JSON lines: one object per frame.
+#pragma once
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include <handpose/matching.hpp>
+
+#include "track_kinect/sources.hpp"
+
+namespace track_kinect {
+
+using handpose::state_name;
+
+inline std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+inline std::string json_number(double v) {
+  if (!std::isfinite(v))
+    return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+inline std::string json_matrix(const Eigen::Isometry3d& T) {
+  std::string out = "[";
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c)
+      out += (r || c ? ", " : "") + json_number(T.matrix()(r, c));
+  }
+  return out + "]";
+}
+
+inline std::string json_frame(long frame, const handpose::FrameResult& r, const Input& in) {
+  std::string s =
+      "{\"frame\": " + std::to_string(frame) + ", \"state\": " + json_string(state_name(r.state));
+  if (!in.label.empty())
+    s += ", \"source\": " + json_string(in.label);
+  if (in.stamp_s)
+    s += ", \"stamp_s\": " + json_number(*in.stamp_s);
+  s += ", \"clusters\": " + std::to_string(r.cluster_count) + ", \"tracks\": [";
+  for (std::size_t k = 0; k < r.tracks.size(); ++k) {
+    const auto& t = r.tracks[k];
+    s += (k ? ", " : "") + std::string("{\"role\": ") + json_string(t.role) +
+         ", \"template\": " + json_string(t.template_name) +
+         ", \"T_camera_model\": " + json_matrix(t.T_camera_model) +
+         ", \"rmse\": " + json_number(t.rmse) + ", \"score\": " + json_number(t.score) +
+         ", \"fitness\": " + json_number(t.fitness) +
+         ", \"cluster\": " + std::to_string(t.cluster) + ", \"candidates\": [";
+    for (std::size_t c = 0; c < t.candidates.size(); ++c) {
+      const auto& cd = t.candidates[c];
+      s += (c ? ", " : "") + std::string("{\"template\": ") + json_string(cd.template_name) +
+           ", \"rmse\": " + json_number(cd.rmse) + ", \"score\": " + json_number(cd.score) +
+           ", \"probability\": " + json_number(cd.probability) + "}";
+    }
+    s += "]}";
+  }
+  const auto& tm = r.timings_ms;
+  s += "], \"timings_ms\": {\"planes\": " + json_number(tm.planes) +
+       ", \"clusters\": " + json_number(tm.clusters) +
+       ", \"matching\": " + json_number(tm.matching) + ", \"total\": " + json_number(tm.total) +
+       "}";
+  if (in.truth) {
+    const auto& t = *in.truth;
+    s += ", \"truth\": {\"gesture\": " + json_string(t.gesture) +
+         ", \"T_camera_hand\": " + json_matrix(t.T_camera_hand);
+    if (!t.object.empty()) {
+      s += ", \"object\": " + json_string(t.object) +
+           ", \"T_camera_object\": " + json_matrix(t.T_camera_object);
+    }
+    s += std::string(", \"touching\": ") + (t.touching ? "true" : "false") + "}";
+  }
+  return s + "}";
+}
+
+}  // namespace track_kinect
