@@ -129,10 +129,13 @@ class DbscanRun {
     std::size_t around = 0;
     for (const auto& r : runs)
       around += slots(r).second - slots(r).first;
-    if (around < min_points_)
+    const std::size_t min_points = min_points_;  // locals: a byte store may alias any member
+    if (around < min_points)
       return;
-    for (std::uint32_t s = grid_.cell_begin(c); s < grid_.cell_end(c); ++s)
-      w_.core[s] = grid_.count_within(s, runs, min_points_) >= min_points_ ? 1 : 0;
+    const EpsGrid& grid = grid_;
+    std::uint8_t* core = w_.core.data();
+    for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s)
+      core[s] = grid.count_within(s, runs, min_points) >= min_points ? 1 : 0;
   }
 
   /// Which cells hold a core point, and (clique cells) each slot's cell.
