@@ -11,4 +11,5 @@
 #include <handpose/search.hpp>
 #include <handpose/segmentation.hpp>
 #include <handpose/synth.hpp>
+#include <handpose/model.hpp>
 #include <handpose/matching.hpp>

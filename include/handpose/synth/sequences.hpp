@@ -116,7 +116,7 @@ struct SceneSpec {
               .transformed(spec.T_camera_object));
   }
   if (spec.hand)
-    s.add(model.primitives(spec.pose, spec.forearm).transformed(spec.T_camera_hand));
+    s.add(hand_primitives(model, spec.pose, spec.forearm).transformed(spec.T_camera_hand));
   const double wall = spec.wall_distance;
   if (wall > 0.0)
     s.add(Primitive::plane({0.0, 0.0, wall}, {0.0, 0.0, -1.0}, Label::wall));
@@ -387,7 +387,7 @@ struct GraspScript {
     truth.joints = model.joints(pose).transformed(T_hand);
     if (grasping) {
       // Touching: the hand's surface within 1 cm of the object's (where their clusters merge).
-      const Scene hand = model.primitives(pose, false).transformed(T_hand);
+      const Scene hand = hand_primitives(model, pose, false).transformed(T_hand);
       const Scene object = (grasp.ball ? make_ball(p.objects) : make_bottle(p.objects))
                                .transformed(truth.T_camera_object);
       truth.touching = detail::contact_gap(hand, object) < 0.01;

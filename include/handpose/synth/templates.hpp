@@ -64,7 +64,7 @@ struct TemplateParams {
   const HandPose pose = HandPose::named(ball ? "grasp_ball" : "grasp_bottle");
   const Eigen::Isometry3d T_hand_object =
       grasp_placement(model.joints(pose), ball, d, model.dimensions());
-  Scene s = model.primitives(pose, false);
+  Scene s = hand_primitives(model, pose, false);
   s.add((ball ? make_ball(d) : make_bottle(d)).transformed(T_hand_object));
   return {s, T_hand_object};
 }
@@ -144,7 +144,7 @@ inline std::vector<Eigen::Vector3f> render_model(const Scene& scene, const Eigen
     set.add(std::move(t));
   };
   for (const auto& name : gesture_names()) {
-    const Scene s = model.primitives(HandPose::named(name), false);
+    const Scene s = hand_primitives(model, HandPose::named(name), false);
     const Eigen::Isometry3d T = template_view(name, p.distance);
     add(name, TemplateKind::gesture, s, T);
   }
