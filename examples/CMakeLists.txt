@@ -7,6 +7,11 @@ add_executable(evaluate evaluate.cpp)
 target_link_libraries(evaluate PRIVATE handpose::handpose)
 target_compile_options(evaluate PRIVATE ${HANDPOSE_WARNINGS})
 
+# Accuracy on labelled real frames (a manifest, e.g. ../shared/data/real/asl_kinect_dev).
+add_executable(evaluate_real evaluate_real.cpp)
+target_link_libraries(evaluate_real PRIVATE handpose::handpose)
+target_compile_options(evaluate_real PRIVATE ${HANDPOSE_WARNINGS})
+
 # The program most users meet first (README quick start): live OpenNI2, recordings, PLY, PCD,
 # depth images or the synthetic scenes. OpenNI2 is optional: without libopenni2-dev it is built
 # without --device / --oni.
@@ -39,6 +44,15 @@ if(HANDPOSE_BUILD_TESTS)
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/pcd
                    -DCASE=pcd -DDATA=${HANDPOSE_REAL_DATA_DIR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect.cmake)
+  # Real data as the judge (issue 22): the ASL development set with a floor at the level
+  # reached (37 of 80 right on 2026-12-18) minus 3 frames, so a regression fails.
+  add_test(NAME evaluate_real_asl_dev
+           COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
+                   --min-right 34 --json ${CMAKE_CURRENT_BINARY_DIR}/evaluate_real_asl_dev.json)
+  add_test(NAME evaluate_real_missing_manifest
+           COMMAND evaluate_real ${CMAKE_CURRENT_BINARY_DIR}/no_such_manifest.tsv)
+  set_tests_properties(evaluate_real_missing_manifest PROPERTIES
+    PASS_REGULAR_EXPRESSION "no_such_manifest.tsv: cannot read")
   add_test(NAME track_kinect_bad_arguments
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/bad
                    -DCASE=bad -P ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect.cmake)

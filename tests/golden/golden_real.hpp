@@ -6,12 +6,11 @@
 // frame. It covers what the synthetic sequences do not: no plane to remove, the fronts of a
 // wide cluster, crops of a real hand. Lines as golden_line(), the frame's name for the
 // sequence and 0 for the seed.
-#include <fstream>
 #include <functional>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include <common/manifest.hpp>
 #include <io/depth.hpp>
 
 #include "golden/golden_trace.hpp"
@@ -52,28 +51,8 @@ inline void golden_real_trace(const std::string& real_dir, const TemplateSet& al
         false);
   }
   // The ASL development set: Kinect v1 crops of one person's hand (manifest.tsv).
-  std::ifstream manifest(real_dir + "/asl_kinect_dev/manifest.tsv");
-  for (std::string line; std::getline(manifest, line);) {
-    if (line.empty() || line[0] == '#')
-      continue;
-    std::istringstream ss(line);
-    std::string path, format, scale, intrinsics, max_depth;
-    std::getline(ss, path, '\t');
-    std::getline(ss, format, '\t');
-    std::getline(ss, scale, '\t');
-    std::getline(ss, intrinsics, '\t');
-    std::getline(ss, max_depth, '\t');
-    io::DepthParams dp;
-    dp.scale = std::stod(scale);
-    dp.max_depth = std::stod(max_depth);
-    std::istringstream ks(intrinsics);
-    std::string k[4];
-    for (auto& v : k)
-      std::getline(ks, v, ',');
-    dp.intrinsics = {std::stod(k[0]), std::stod(k[1]), std::stod(k[2]), std::stod(k[3])};
-    run("asl_" + path,
-        io::depth_to_cloud(io::read_png(real_dir + "/asl_kinect_dev/" + path), dp).points, true);
-  }
+  for (const auto& e : examples::read_manifest(real_dir + "/asl_kinect_dev/manifest.tsv"))
+    run("asl_" + e.name, io::depth_to_cloud(io::read_png(e.path), e.depth).points, true);
 }
 
 }  // namespace handpose::test

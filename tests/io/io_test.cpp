@@ -7,10 +7,12 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include <common/manifest.hpp>
 #include <io/depth.hpp>
 #include <io/pcd.hpp>
 #include <io/ply.hpp>
@@ -309,4 +311,49 @@ TEST_CASE("PCD: PCL's Kinect frame keeps its 640 x 480 layout", "[io][real]") {
   const auto milk = io::read_pcd(ht::real_data("pcl_test/milk.pcd"));
   CHECK(milk.height == 1);
   CHECK(milk.width == milk.points.size());
+}
+
+TEST_CASE("manifest: the ASL development set's frames, labels and depth settings", "[io][real]") {
+  const auto frames =
+      handpose::examples::read_manifest(ht::real_data("asl_kinect_dev/manifest.tsv"));
+  REQUIRE(frames.size() == 116);
+  std::map<std::string, int> labels;
+  for (const auto& f : frames) {
+    ++labels[f.label];
+    CHECK(std::filesystem::exists(f.path));
+    CHECK(f.depth.scale == 0.001);
+    CHECK(f.depth.intrinsics.fx == 575.8157);
+    CHECK(f.depth.max_depth > 0.5);
+  }
+  CHECK(labels == std::map<std::string, int>{
+                      {"fist", 32}, {"gun", 16}, {"other", 36}, {"palm", 16}, {"pointing", 16}});
+  CHECK(frames[0].name == "a_depth_0_0030.png");
+  CHECK(frames[0].depth.intrinsics.cx == 49.0);
+  CHECK(frames[0].depth.max_depth == 0.972);
+}
+
+TEST_CASE("manifest: bad lines give one clear error naming the file and line", "[io][edge]") {
+  const std::string path = temp_path("manifest.tsv");
+  const auto throws_with = [&](const std::string& body, const std::string& what) {
+    write_text(path, "# header\n" + body);
+    CHECK_THROWS_WITH(handpose::examples::read_manifest(path),
+                      Contains(path + ":2") && Contains(what));
+  };
+  throws_with("a.png\tpng16\t0.001\n", "needs path, format");
+  throws_with("a.png\tjpeg\t0.001\t1,1,1,1\t1.0\tpalm\n", "format 'jpeg'");
+  throws_with("a.png\tpng16\tx\t1,1,1,1\t1.0\tpalm\n", "depth scale");
+  throws_with("a.png\tpng16\t-1\t1,1,1,1\t1.0\tpalm\n", "depth scale");
+  throws_with("a.png\tpng16\t0.001\t1,1,1\t1.0\tpalm\n", "fx,fy,cx,cy");
+  throws_with("a.png\tpng16\t0.001\t1,0,1,1\t1.0\tpalm\n", "fy");
+  throws_with("a.png\tpng16\t0.001\t1,1,nan,1\t1.0\tpalm\n", "cx");
+  throws_with("a.png\tpng16\t0.001\t1,1,1,1\tinf\tpalm\n", "max depth");
+  CHECK_THROWS_WITH(handpose::examples::read_manifest(temp_path("no_such_manifest.tsv")),
+                    Contains("no_such_manifest.tsv") && Contains("cannot read"));
+  // Comments and blank lines are skipped; cx and cy may be 0; notes are optional.
+  write_text(path, "# c\n\na.png\tpng16\t0.001\t500,500,0,0\t1.5\tfist\n");
+  const auto ok = handpose::examples::read_manifest(path);
+  REQUIRE(ok.size() == 1);
+  CHECK(ok[0].label == "fist");
+  CHECK(ok[0].notes.empty());
+  CHECK(ok[0].path == (std::filesystem::path(path).parent_path() / "a.png").string());
 }

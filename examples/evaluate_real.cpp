@@ -1,0 +1,259 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+//
+// Real data as the judge: runs every frame of a labelled manifest (see common/manifest.hpp;
+// ../shared/data/real/asl_kinect_dev/manifest.tsv) through a fresh HandPoseEstimator, as
+// track_kinect runs one depth image, and prints a confusion table per label and overall.
+//
+//   evaluate_real MANIFEST.tsv [--gestures palm,gun,fist] [--scale S] [--seed N] [--threads N]
+//                 [--json FILE] [--min-right N] [--log]
+//
+// A frame is right when the hand track's template is its label; `pointing` also counts as right
+// as `gun` when `pointing` is not among the gestures (the paper's set has no pointing). Frames
+// labelled `other` are not scored: the table says what came back for them. --scale S multiplies
+// the depth scale and the max depth (a hand S times as large, as far away). --min-right N exits
+// with 1 when fewer than N frames are right.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <handpose/matching.hpp>
+#include <handpose/synth.hpp>
+
+#include "common/manifest.hpp"
+#include "common/synthetic.hpp"
+
+namespace {
+
+namespace ex = handpose::examples;
+
+struct Options {
+  std::string manifest;
+  std::vector<std::string> gestures{"palm", "gun", "fist"};
+  double scale = 1.0;
+  std::uint64_t seed = 1;
+  int threads = 2;
+  std::string json;
+  long min_right = -1;
+  bool log = false;
+};
+
+[[noreturn]] void fail(const std::string& msg, int code = 2) {
+  std::fprintf(stderr, "evaluate_real: %s\n", msg.c_str());
+  std::exit(code);
+}
+
+double number(const std::string& flag, const std::string& v) {
+  std::size_t used = 0;
+  double d = 0.0;
+  try {
+    d = std::stod(v, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != v.size() || !std::isfinite(d))
+    fail(flag + " needs a number, not '" + v + "'");
+  return d;
+}
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc)
+        fail("missing value after " + a);
+      return argv[++i];
+    };
+    if (a == "--gestures") {
+      o.gestures.clear();
+      std::stringstream ss(value());
+      for (std::string g; std::getline(ss, g, ',');)
+        o.gestures.push_back(g);
+    } else if (a == "--scale") {
+      o.scale = number(a, value());
+      if (!(o.scale > 0.0))
+        fail("--scale must be > 0");
+    } else if (a == "--seed") {
+      o.seed = static_cast<std::uint64_t>(number(a, value()));
+    } else if (a == "--threads") {
+      o.threads = static_cast<int>(number(a, value()));
+      if (o.threads < 0)
+        fail("--threads must be >= 0");
+    } else if (a == "--json") {
+      o.json = value();
+    } else if (a == "--min-right") {
+      o.min_right = static_cast<long>(number(a, value()));
+    } else if (a == "--log") {
+      o.log = true;
+    } else if (a == "--help" || a == "-h") {
+      std::printf(
+          "usage: evaluate_real MANIFEST.tsv [--gestures a,b,...] [--scale S] [--seed N]"
+          " [--threads N] [--json FILE] [--min-right N] [--log]\n");
+      std::exit(0);
+    } else if (!a.empty() && a[0] == '-') {
+      fail("unknown option '" + a + "' (see --help)");
+    } else if (o.manifest.empty()) {
+      o.manifest = a;
+    } else {
+      fail("one manifest at a time");
+    }
+  }
+  if (o.manifest.empty())
+    fail("needs a manifest (see --help)");
+  return o;
+}
+
+/// One frame's outcome.
+struct Outcome {
+  std::string name, label, predicted, state;
+  double rmse_mm = std::nan(""), score_mm = std::nan("");
+  bool scored = false, right = false;
+};
+
+/// Counts per true label: frames, right, and what came back.
+struct LabelRow {
+  int frames = 0, right = 0;
+  std::map<std::string, int> predicted;
+};
+
+std::string json_escape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    if (c == '"' || c == '\\')
+      out += '\\';
+    out += c;
+  }
+  return out;
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v))
+    return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f", v);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse(argc, argv);
+  std::vector<ex::ManifestEntry> frames;
+  try {
+    frames = ex::read_manifest(o.manifest);
+  } catch (const std::exception& e) {
+    fail(e.what(), 1);
+  }
+  const bool has_pointing =
+      std::find(o.gestures.begin(), o.gestures.end(), "pointing") != o.gestures.end();
+  const handpose::TemplateSet all = handpose::synth::make_templates();
+  const handpose::TemplateSet set = ex::template_set_for("", all);
+  handpose::EstimatorParams ep = ex::estimator_params_for("", o.seed, o.threads);
+  ep.matcher.gestures = o.gestures;
+  std::vector<Outcome> outcomes;
+  std::map<std::string, LabelRow> rows;
+  int scored = 0, right = 0;
+  for (const auto& f : frames) {
+    handpose::io::DepthParams dp = f.depth;
+    dp.scale *= o.scale;
+    dp.max_depth *= o.scale;
+    Outcome out;
+    out.name = f.name;
+    out.label = f.label;
+    try {
+      const auto cloud = handpose::io::depth_to_cloud(handpose::io::read_png(f.path), dp, f.path);
+      handpose::HandPoseEstimator est(set, ep);
+      const handpose::FrameResult& r = est.process(cloud.points);
+      out.state = handpose::state_name(r.state);
+      const handpose::Track* hand = r.track("hand");
+      out.predicted = hand != nullptr ? hand->template_name : "none";
+      if (hand != nullptr) {
+        out.rmse_mm = hand->rmse * 1e3;
+        out.score_mm = hand->score * 1e3;
+      }
+    } catch (const std::exception& e) {
+      fail(e.what(), 1);
+    }
+    out.scored = f.label != "other";
+    out.right = out.predicted == f.label ||
+                (f.label == "pointing" && !has_pointing && out.predicted == "gun");
+    LabelRow& row = rows[f.label];
+    ++row.frames;
+    ++row.predicted[out.predicted];
+    if (out.scored) {
+      ++scored;
+      row.right += out.right ? 1 : 0;
+      right += out.right ? 1 : 0;
+    }
+    if (o.log) {
+      std::fprintf(stderr, "%s %s -> %s (%s, score %.1f mm)\n", f.name.c_str(), f.label.c_str(),
+                   out.predicted.c_str(), out.state.c_str(), out.score_mm);
+    }
+    outcomes.push_back(out);
+  }
+
+  std::printf("%s: %zu frames, gestures", o.manifest.c_str(), frames.size());
+  for (const auto& g : o.gestures)
+    std::printf(" %s", g.c_str());
+  std::printf(", scale %.3g\n\n%-10s %6s %6s  what came back\n", o.scale, "label", "frames",
+              "right");
+  for (const auto& [label, row] : rows) {
+    std::printf("%-10s %6d ", label.c_str(), row.frames);
+    if (label == "other")
+      std::printf("%6s ", "-");
+    else
+      std::printf("%6d ", row.right);
+    for (const auto& [p, n] : row.predicted)
+      std::printf(" %s %d", p.c_str(), n);
+    std::printf("\n");
+  }
+  const double share = scored > 0 ? 100.0 * right / scored : 0.0;
+  std::printf("%-10s %6d %6d  (%.1f%%)\n", "all", scored, right, share);
+
+  if (!o.json.empty()) {
+    std::ofstream js(o.json);
+    js << "{\"manifest\": \"" << json_escape(o.manifest) << "\", \"scale\": " << o.scale
+       << ", \"seed\": " << o.seed << ", \"gestures\": [";
+    for (std::size_t i = 0; i < o.gestures.size(); ++i)
+      js << (i ? ", " : "") << '"' << json_escape(o.gestures[i]) << '"';
+    js << "], \"scored\": " << scored << ", \"right\": " << right << ", \"labels\": {";
+    bool first = true;
+    for (const auto& [label, row] : rows) {
+      js << (first ? "" : ", ") << '"' << json_escape(label) << "\": {\"frames\": " << row.frames
+         << ", \"right\": " << row.right << ", \"predicted\": {";
+      bool pf = true;
+      for (const auto& [p, n] : row.predicted) {
+        js << (pf ? "" : ", ") << '"' << json_escape(p) << "\": " << n;
+        pf = false;
+      }
+      js << "}}";
+      first = false;
+    }
+    js << "}, \"frames\": [";
+    for (std::size_t i = 0; i < outcomes.size(); ++i) {
+      const Outcome& u = outcomes[i];
+      js << (i ? ",\n  " : "\n  ") << "{\"path\": \"" << json_escape(u.name) << "\", \"label\": \""
+         << json_escape(u.label) << "\", \"predicted\": \"" << json_escape(u.predicted)
+         << "\", \"state\": \"" << u.state << "\", \"rmse_mm\": " << json_number(u.rmse_mm)
+         << ", \"score_mm\": " << json_number(u.score_mm)
+         << ", \"right\": " << (u.right ? "true" : "false") << "}";
+    }
+    js << "\n]}\n";
+    if (!js)
+      fail(o.json + ": cannot write", 1);
+  }
+  if (o.min_right >= 0 && right < o.min_right) {
+    std::fprintf(stderr, "evaluate_real: %d frames right, fewer than the floor of %ld\n", right,
+                 o.min_right);
+    return 1;
+  }
+  return 0;
+}
