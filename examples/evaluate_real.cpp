@@ -20,6 +20,7 @@
 #include <exception>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -51,16 +52,10 @@ struct Options {
 }
 
 double number(const std::string& flag, const std::string& v) {
-  std::size_t used = 0;
-  double d = 0.0;
-  try {
-    d = std::stod(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != v.size() || !std::isfinite(d))
+  const std::optional<double> d = ex::finite_number(v);
+  if (!d)
     fail(flag + " needs a number, not '" + v + "'");
-  return d;
+  return *d;
 }
 
 Options parse(int argc, char** argv) {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -27,24 +28,31 @@ struct ManifestEntry {
   io::DepthParams depth;  ///< how to turn the stored values into metres
 };
 
-namespace detail {
-
-/// The number in field `what` of manifest line `where`, all of it: finite, and > 0 where
-/// `positive`.
-inline double manifest_number(const std::string& v, const std::string& where,
-                              const std::string& what, bool positive = true) {
+/// The whole of `v` as a finite number, or nothing (std::stod accepts a prefix, "nan", "inf").
+[[nodiscard]] inline std::optional<double> finite_number(const std::string& v) {
   std::size_t used = 0;
   double d = 0.0;
   try {
     d = std::stod(v, &used);
   } catch (const std::exception&) {
-    used = 0;
+    return std::nullopt;
   }
-  if (used == 0 || used != v.size() || !std::isfinite(d) || (positive && !(d > 0.0))) {
+  if (used != v.size() || !std::isfinite(d))
+    return std::nullopt;
+  return d;
+}
+
+namespace detail {
+
+/// The number in field `what` of manifest line `where`: finite, and > 0 where `positive`.
+inline double manifest_number(const std::string& v, const std::string& where,
+                              const std::string& what, bool positive = true) {
+  const std::optional<double> d = finite_number(v);
+  if (!d || (positive && !(*d > 0.0))) {
     throw std::runtime_error(where + ": " + what + " must be a " +
                              (positive ? "number > 0" : "finite number") + ", not '" + v + "'");
   }
-  return d;
+  return *d;
 }
 
 }  // namespace detail
