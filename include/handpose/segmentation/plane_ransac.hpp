@@ -102,9 +102,10 @@ void plane_ransac(const PlaneInput<Cloud>& in, const PlaneRansacParams& p, Plane
 }  // namespace detail
 
 /// fit_plane_ransac()'s buffers kept between calls: pass the same workspace frame after frame
-/// and, once it has grown to the largest input, a fit allocates nothing of O(n) (a fresh call
-/// on a VGA frame maps megabytes of scratch anew: benchmarks/README.md). `result` is the last
-/// call's fit; not for two threads at once.
+/// and, once it has grown to the largest input, a fit on one thread allocates nothing of O(n)
+/// (a fresh call on a VGA frame maps megabytes of scratch anew: benchmarks/README.md; with
+/// several threads the inliers are still collected per block). `result` is the last call's
+/// fit; not for two threads at once.
 struct PlaneRansacWorkspace {
   PlaneFit result;
   detail::PlaneScratch scratch;

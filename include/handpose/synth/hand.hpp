@@ -31,18 +31,17 @@ using handpose::JointLimits;
 [[nodiscard]] inline Scene hand_primitives(const HandModel& model, const HandPose& pose,
                                            bool with_forearm = true) {
   Scene out;
-  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
   for (const HandPart& p : model.surface(pose, with_forearm)) {
     const Label label = p.forearm ? Label::arm : Label::hand;
     switch (p.shape) {
       case HandPart::Shape::box:
-        out.add(Primitive::box(p.a, I, p.half, label));
+        out.add(Primitive::box(p.a, Eigen::Matrix3d::Identity(), p.half, label));
         break;
       case HandPart::Shape::capsule:
         out.add(Primitive::capsule(p.a, p.b, p.radius, label));
         break;
       case HandPart::Shape::ellipsoid:
-        out.add(Primitive::ellipsoid(p.a, I, p.half, label));
+        out.add(Primitive::ellipsoid(p.a, Eigen::Matrix3d::Identity(), p.half, label));
         break;
     }
   }
