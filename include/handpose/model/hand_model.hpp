@@ -98,6 +98,56 @@ struct HandJoints {
   }
 };
 
+/// The hand's rigid bones, which its surface parts ride on: 0 the palm, 1 the forearm, then
+/// the fingers' phalanges (proximal, middle, distal; index to little) and the thumb's
+/// metacarpal, proximal and distal phalanx.
+inline constexpr int bone_count = 17;
+inline constexpr int palm_bone = 0;
+inline constexpr int forearm_bone = 1;
+/// Bone of a finger's phalanx: finger 0 index .. 3 little, segment 0 proximal .. 2 distal.
+[[nodiscard]] constexpr int finger_bone(int finger, int segment) noexcept {
+  return 2 + 3 * finger + segment;
+}
+/// Bone of the thumb's segment 0 metacarpal .. 2 distal phalanx.
+[[nodiscard]] constexpr int thumb_bone(int segment) noexcept {
+  return 14 + segment;
+}
+
+/// The DoFs that move a bone relative to the palm, from the palm outwards (at most 7).
+struct BoneDofs {
+  std::array<Dof, 7> dofs{};
+  int count = 0;
+};
+[[nodiscard]] inline BoneDofs bone_dofs(int bone) {
+  BoneDofs b;
+  const auto add = [&b](Dof d) { b.dofs[static_cast<std::size_t>(b.count++)] = d; };
+  if (bone == forearm_bone) {
+    add(Dof::wrist_flexion);
+    add(Dof::wrist_deviation);
+    add(Dof::wrist_pronation);
+  } else if (bone >= finger_bone(0, 0) && bone < thumb_bone(0)) {
+    const int f = (bone - finger_bone(0, 0)) / 3, seg = (bone - finger_bone(0, 0)) % 3;
+    const int first = static_cast<int>(Dof::index_mcp_flexion) + 4 * f;
+    for (int k = 0; k < 2 + seg; ++k)
+      add(static_cast<Dof>(first + k));
+  } else if (bone >= thumb_bone(0) && bone < bone_count) {
+    const int seg = bone - thumb_bone(0);
+    const int n = std::array<int, 3>{3, 6, 7}[static_cast<std::size_t>(seg)];
+    for (int k = 0; k < n; ++k)
+      add(static_cast<Dof>(static_cast<int>(Dof::thumb_cmc_flexion) + k));
+  }
+  return b;
+}
+
+/// A posed hand's joints and, per DoF, the axis its joint turns about and the pivot on it, in
+/// the hand frame: a point p of a bone that the DoF moves moves by axis x (p - pivot) per
+/// radian. This is what the fit's analytic Jacobians are made of.
+struct HandKinematics {
+  HandJoints joints;
+  std::array<Eigen::Vector3d, dof_count> axis;   ///< unit
+  std::array<Eigen::Vector3d, dof_count> pivot;  ///< [m]
+};
+
 /// A part of the hand's surface in the hand frame: a capsule (the segment a-b swept by
 /// `radius`), or a box or an ellipsoid centred at `a` with the hand frame's axes and half
 /// extents `half`.
@@ -109,17 +159,18 @@ struct HandPart {
   double radius = 0.0;                             ///< [m] a capsule's radius
   Eigen::Vector3d half = Eigen::Vector3d::Zero();  ///< [m] a box's or ellipsoid's half extents
   bool forearm = false;                            ///< the forearm's part, not the hand's
+  int bone = 0;  ///< the bone it rides on (hand_bone(), bone_dofs())
 
   [[nodiscard]] static HandPart capsule(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                                        double r) {
-    return {Shape::capsule, a, b, r, Eigen::Vector3d::Zero(), false};
+                                        double r, int bone = 0) {
+    return {Shape::capsule, a, b, r, Eigen::Vector3d::Zero(), false, bone};
   }
   [[nodiscard]] static HandPart box(const Eigen::Vector3d& centre, const Eigen::Vector3d& half) {
-    return {Shape::box, centre, centre, 0.0, half, false};
+    return {Shape::box, centre, centre, 0.0, half, false, 0};
   }
   [[nodiscard]] static HandPart ellipsoid(const Eigen::Vector3d& centre,
                                           const Eigen::Vector3d& half) {
-    return {Shape::ellipsoid, centre, centre, 0.0, half, false};
+    return {Shape::ellipsoid, centre, centre, 0.0, half, false, 0};
   }
   /// The part mirrored across the hand's y-z plane (x -> -x).
   [[nodiscard]] HandPart mirrored() const {
@@ -196,13 +247,36 @@ class HandModel {
     return handedness_ == Handedness::left ? j.mirrored() : j;
   }
 
+  /// Joint positions, and every DoF's axis and pivot, of the pose (clamped into the limits
+  /// first), in the hand frame; a left hand's mirrored.
+  [[nodiscard]] HandKinematics kinematics(const HandPose& pose) const {
+    const Solved s = solve(valid(pose));
+    HandKinematics k{s.j, s.axis, s.pivot};
+    if (handedness_ == Handedness::left) {
+      // A mirror turns rotations the other way: the axis of a mirrored joint is -M axis.
+      k.joints = s.j.mirrored();
+      for (std::size_t d = 0; d < k.axis.size(); ++d) {
+        k.axis[d] = Eigen::Vector3d(k.axis[d].x(), -k.axis[d].y(), -k.axis[d].z());
+        k.pivot[d].x() = -k.pivot[d].x();
+      }
+    }
+    return k;
+  }
+
   /// The hand's surface as parts in the hand frame (a box and capsules for the palm, an
   /// ellipsoid for the thenar eminence, a capsule per phalanx, the forearm's capsule last when
   /// asked for); the pose is clamped into the limits first. A left hand's is the mirror image.
   [[nodiscard]] std::vector<HandPart> surface(const HandPose& pose,
                                               bool with_forearm = true) const {
-    const Solved s = solve(valid(pose));
     std::vector<HandPart> out;
+    surface_into(pose, with_forearm, out);
+    return out;
+  }
+  /// surface() into `out` (cleared first; its capacity is kept, so a caller that reuses it
+  /// allocates nothing).
+  void surface_into(const HandPose& pose, bool with_forearm, std::vector<HandPart>& out) const {
+    const Solved s = solve(valid(pose));
+    out.clear();
     const double k = d_.scale;
     // Palm: a box with rounded sides (capsules along its two long edges), within
     // [-width/2, width/2] x [-length/2, length/2] x [-thickness/2, thickness/2].
@@ -224,7 +298,8 @@ class HandModel {
         const auto b = pts[static_cast<std::size_t>(seg) + 1];
         // The tip segment ends one radius short of the tip point (the capsule's cap reaches it).
         const Eigen::Vector3d e = seg == 2 ? Eigen::Vector3d(b - (b - a).normalized() * r[2]) : b;
-        out.push_back(HandPart::capsule(a, e, r[static_cast<std::size_t>(seg)]));
+        out.push_back(
+            HandPart::capsule(a, e, r[static_cast<std::size_t>(seg)], finger_bone(f, seg)));
       }
     }
     const double tr = d_.thumb_radius * k;
@@ -233,12 +308,12 @@ class HandModel {
       const auto a = s.j.thumb[static_cast<std::size_t>(seg)];
       const auto b = s.j.thumb[static_cast<std::size_t>(seg) + 1];
       const Eigen::Vector3d e = seg == 2 ? Eigen::Vector3d(b - (b - a).normalized() * thr[2]) : b;
-      out.push_back(HandPart::capsule(a, e, thr[static_cast<std::size_t>(seg)]));
+      out.push_back(HandPart::capsule(a, e, thr[static_cast<std::size_t>(seg)], thumb_bone(seg)));
     }
     if (with_forearm) {
       HandPart arm = HandPart::capsule(
           s.j.wrist + (s.j.elbow - s.j.wrist).normalized() * d_.forearm_radius * k, s.j.elbow,
-          d_.forearm_radius * k);
+          d_.forearm_radius * k, forearm_bone);
       arm.forearm = true;
       out.push_back(arm);
     }
@@ -246,12 +321,12 @@ class HandModel {
       for (auto& p : out)
         p = p.mirrored();
     }
-    return out;
   }
 
  private:
   struct Solved {
     HandJoints j;
+    std::array<Eigen::Vector3d, dof_count> axis, pivot;
   };
 
   static Eigen::Matrix3d rx(double a) {
@@ -264,43 +339,76 @@ class HandModel {
     return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   }
 
+  static void record(Solved& s, Dof d, const Eigen::Vector3d& axis, const Eigen::Vector3d& pivot) {
+    s.axis[static_cast<std::size_t>(d)] = axis;
+    s.pivot[static_cast<std::size_t>(d)] = pivot;
+  }
+
   [[nodiscard]] Solved solve(const HandPose& p) const {
-    const double k = d_.scale;
     Solved s;
+    const double hl = d_.palm_length * d_.scale / 2;
+    s.j.palm_centre = Eigen::Vector3d::Zero();
+    s.j.wrist = {0.0, -hl, 0.0};
+    solve_wrist(p, s);
+    for (int f = 0; f < 4; ++f)
+      solve_finger(p, f, s);
+    solve_thumb(p, s);
+    return s;
+  }
+
+  /// The forearm's end (the elbow) and the wrist's DoFs.
+  void solve_wrist(const HandPose& p, Solved& s) const {
     HandJoints& j = s.j;
-    const double hl = d_.palm_length * k / 2;
-    const double hw = d_.palm_width * k / 2;
-    j.palm_centre = Eigen::Vector3d::Zero();
-    j.wrist = {0.0, -hl, 0.0};
     // The palm turns on the forearm: R_forearm_palm = Rx(flexion) Rz(-deviation), so in the
     // hand frame the forearm points along R_forearm_palm^T (0, -1, 0).
     const Eigen::Matrix3d R_fa =
         (rx(p[Dof::wrist_flexion]) * rz(-p[Dof::wrist_deviation])).transpose();
-    j.elbow = j.wrist + R_fa * Eigen::Vector3d(0.0, -d_.forearm_length * k, 0.0);
+    j.elbow = j.wrist + R_fa * Eigen::Vector3d(0.0, -d_.forearm_length * d_.scale, 0.0);
+    // R_fa = Rz(deviation) Rx(-flexion): deviation turns about z, flexion about -Rz x.
+    record(s, Dof::wrist_deviation, Eigen::Vector3d::UnitZ(), j.wrist);
+    record(s, Dof::wrist_flexion, -(rz(p[Dof::wrist_deviation]) * Eigen::Vector3d::UnitX()),
+           j.wrist);
+    record(s, Dof::wrist_pronation, (j.elbow - j.wrist).normalized(), j.wrist);
+  }
+
+  /// Finger f's joints (0 index .. 3 little) and its DoFs.
+  void solve_finger(const HandPose& p, int f, Solved& s) const {
+    const double k = d_.scale;
+    const double hl = d_.palm_length * k / 2;
+    const double hw = d_.palm_width * k / 2;
     // Finger bases along the knuckle line (the middle MCP highest), index on the thumb side.
     const std::array<double, 4> base_x{0.70 * hw, 0.23 * hw, -0.23 * hw, -0.70 * hw};
     const std::array<double, 4> base_y{hl * 0.96, hl, hl * 0.95, hl * 0.84};
-    for (int f = 0; f < 4; ++f) {
-      const auto fi = static_cast<std::size_t>(f);
-      const int b = static_cast<int>(Dof::index_mcp_flexion) + 4 * f;
-      const double flex = p[static_cast<Dof>(b)];
-      const double abd = p[static_cast<Dof>(b + 1)];
-      const double pip = p[static_cast<Dof>(b + 2)];
-      const double dip = p[static_cast<Dof>(b + 3)];
-      // A slight natural fan: fingers point away from the middle finger a little.
-      const double fan = std::array<double, 4>{0.06, 0.0, -0.06, -0.14}[fi];
-      // Flexion rotates y towards +z (about +x); abduction towards the thumb (+x) is about -z.
-      Eigen::Matrix3d R = rz(-(abd + fan)) * rx(flex);
-      Eigen::Vector3d at(base_x[fi], base_y[fi], 0.0);
-      j.fingers[fi][0] = at;
-      const std::array<double, 3> bend{0.0, pip, dip};
-      for (int seg = 0; seg < 3; ++seg) {
-        R = R * rx(bend[static_cast<std::size_t>(seg)]);
-        at =
-            at + R * Eigen::Vector3d(0.0, d_.phalanges[fi][static_cast<std::size_t>(seg)] * k, 0.0);
-        j.fingers[fi][static_cast<std::size_t>(seg) + 1] = at;
-      }
+    const auto fi = static_cast<std::size_t>(f);
+    const int b = static_cast<int>(Dof::index_mcp_flexion) + 4 * f;
+    const double flex = p[static_cast<Dof>(b)];
+    const double abd = p[static_cast<Dof>(b + 1)];
+    const double pip = p[static_cast<Dof>(b + 2)];
+    const double dip = p[static_cast<Dof>(b + 3)];
+    // A slight natural fan: fingers point away from the middle finger a little.
+    const double fan = std::array<double, 4>{0.06, 0.0, -0.06, -0.14}[fi];
+    // Flexion rotates y towards +z (about +x); abduction towards the thumb (+x) is about -z.
+    Eigen::Matrix3d R = rz(-(abd + fan)) * rx(flex);
+    Eigen::Vector3d at(base_x[fi], base_y[fi], 0.0);
+    s.j.fingers[fi][0] = at;
+    record(s, static_cast<Dof>(b + 1), -Eigen::Vector3d::UnitZ(), at);
+    record(s, static_cast<Dof>(b), rz(-(abd + fan)) * Eigen::Vector3d::UnitX(), at);
+    const std::array<double, 3> bend{0.0, pip, dip};
+    for (int seg = 0; seg < 3; ++seg) {
+      if (seg > 0)
+        record(s, static_cast<Dof>(b + 1 + seg), R * Eigen::Vector3d::UnitX(), at);
+      R = R * rx(bend[static_cast<std::size_t>(seg)]);
+      at = at + R * Eigen::Vector3d(0.0, d_.phalanges[fi][static_cast<std::size_t>(seg)] * k, 0.0);
+      s.j.fingers[fi][static_cast<std::size_t>(seg) + 1] = at;
     }
+  }
+
+  /// The thumb's joints and its DoFs.
+  void solve_thumb(const HandPose& p, Solved& s) const {
+    const double k = d_.scale;
+    const double hl = d_.palm_length * k / 2;
+    const double hw = d_.palm_width * k / 2;
+    HandJoints& j = s.j;
     // Thumb: the CMC sits low on the thumb side of the palm. With every thumb angle zero the
     // metacarpal points up and out at 35 deg from the palm's axis, in the palm's plane.
     j.thumb[0] = {hw * 0.55, -hl * 0.72, 0.0};
@@ -308,15 +416,29 @@ class HandModel {
     // lifts it out of the palm's plane (towards +z), the roll turns it about its own axis.
     Eigen::Matrix3d R = rz(-0.61) * rz(p[Dof::thumb_cmc_flexion]) *
                         rx(p[Dof::thumb_cmc_abduction]) * ry(-p[Dof::thumb_cmc_roll]);
+    {
+      const Eigen::Matrix3d Rf = rz(-0.61) * rz(p[Dof::thumb_cmc_flexion]);
+      record(s, Dof::thumb_cmc_flexion, Eigen::Vector3d::UnitZ(), j.thumb[0]);
+      record(s, Dof::thumb_cmc_abduction, Rf * Eigen::Vector3d::UnitX(), j.thumb[0]);
+      record(s, Dof::thumb_cmc_roll,
+             -(Rf * rx(p[Dof::thumb_cmc_abduction]) * Eigen::Vector3d::UnitY()), j.thumb[0]);
+    }
     Eigen::Vector3d at = j.thumb[0] + R * Eigen::Vector3d(0.0, d_.thumb[0] * k, 0.0);
     j.thumb[1] = at;
+    {
+      const Eigen::Matrix3d Ra = R * rz(p[Dof::thumb_mcp_abduction]);
+      record(s, Dof::thumb_mcp_abduction, R * Eigen::Vector3d::UnitZ(), at);
+      record(s, Dof::thumb_mcp_roll, Ra * Eigen::Vector3d::UnitY(), at);
+      record(s, Dof::thumb_mcp_flexion, Ra * ry(p[Dof::thumb_mcp_roll]) * Eigen::Vector3d::UnitX(),
+             at);
+    }
     R = R * rz(p[Dof::thumb_mcp_abduction]) * ry(p[Dof::thumb_mcp_roll]) *
         rx(p[Dof::thumb_mcp_flexion]);
     at = at + R * Eigen::Vector3d(0.0, d_.thumb[1] * k, 0.0);
     j.thumb[2] = at;
+    record(s, Dof::thumb_ip, R * Eigen::Vector3d::UnitX(), at);
     R = R * rx(p[Dof::thumb_ip]);
     j.thumb[3] = at + R * Eigen::Vector3d(0.0, d_.thumb[2] * k, 0.0);
-    return s;
   }
 
   HandDimensions d_;
