@@ -14,6 +14,7 @@ handpose_benchmark(search_bench)
 handpose_benchmark(segmentation_bench)
 handpose_benchmark(synth_bench)
 handpose_benchmark(matching_bench)
+handpose_benchmark(fitting_bench)
 
 # Not a timing: the stochastic ICP success rate against the initial angle.
 add_executable(stochastic_success stochastic_success.cpp)
@@ -33,7 +34,7 @@ endforeach()
 
 # CI builds the benchmarks and smoke-runs them; it never judges their times.
 if(HANDPOSE_BUILD_TESTS)
-  foreach(b icp_bench search_bench segmentation_bench synth_bench matching_bench)
+  foreach(b icp_bench search_bench segmentation_bench synth_bench matching_bench fitting_bench)
     add_test(NAME smoke_${b} COMMAND ${b} --benchmark_min_time=0.01)
   endforeach()
   add_test(NAME smoke_stochastic_success COMMAND stochastic_success 2)

@@ -46,9 +46,17 @@ if(HANDPOSE_BUILD_TESTS)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect.cmake)
   # Real data as the judge (issue 22): the ASL development set with a floor at the level
   # reached (37 of 80 right on 2026-12-18) minus 3 frames, so a regression fails.
+  # Floors a few frames under the level reached (benchmarks/README.md, "Real data"): the
+  # fitted hand's gesture with the paper's set and with pointing, and the templates' alone.
   add_test(NAME evaluate_real_asl_dev
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
-                   --min-right 34 --json ${CMAKE_CURRENT_BINARY_DIR}/evaluate_real_asl_dev.json)
+                   --min-right 46 --json ${CMAKE_CURRENT_BINARY_DIR}/evaluate_real_asl_dev.json)
+  add_test(NAME evaluate_real_asl_dev_pointing
+           COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
+                   --gestures palm,fist,gun,pointing --min-right 48)
+  add_test(NAME evaluate_real_asl_dev_templates
+           COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
+                   --by template --min-right 34)
   add_test(NAME evaluate_real_missing_manifest
            COMMAND evaluate_real ${CMAKE_CURRENT_BINARY_DIR}/no_such_manifest.tsv)
   set_tests_properties(evaluate_real_missing_manifest PROPERTIES

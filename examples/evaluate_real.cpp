@@ -6,10 +6,15 @@
 // track_kinect runs one depth image, and prints a confusion table per label and overall.
 //
 //   evaluate_real MANIFEST.tsv [--gestures palm,gun,fist] [--scale S] [--seed N] [--threads N]
-//                 [--json FILE] [--min-right N] [--log]
+//                 [--json FILE] [--min-right N] [--by fit|template] [--hands right|left|both]
+//                 [--log]
 //
-// A frame is right when the hand track's template is its label; `pointing` also counts as right
-// as `gun` when `pointing` is not among the gestures (the paper's set has no pointing). Frames
+// The gesture is the fitted hand's (--by fit, the default): the hand track's cluster is searched
+// by HandFitter from the candidate templates' named poses, for each hand of --hands (the lower
+// energy wins), and its finger states name the gesture among --gestures (or `other`). With
+// --by template it is the template the paper's matching chose. A frame is right when the
+// gesture is its label; `pointing` also counts as right as `gun` when `pointing` is not among
+// the gestures (the paper's set has no pointing). Frames
 // labelled `other` are not scored: the table says what came back for them. --scale S multiplies
 // the depth scale and the max depth (a hand S times as large, as far away). --min-right N exits
 // with 1 when fewer than N frames are right.
@@ -25,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include <handpose/fitting.hpp>
 #include <handpose/matching.hpp>
 #include <handpose/synth.hpp>
 
@@ -44,6 +50,8 @@ struct Options {
   std::string json;
   long min_right = -1;
   bool log = false;
+  bool by_template = false;    ///< judge the template's label, not the fitted hand's gesture
+  std::string hands = "both";  ///< the hands fitted: right, left or both
 };
 
 [[noreturn]] void fail(const std::string& msg, int code = 2) {
@@ -88,10 +96,20 @@ Options parse(int argc, char** argv) {
       o.min_right = static_cast<long>(number(a, value()));
     } else if (a == "--log") {
       o.log = true;
+    } else if (a == "--hands") {
+      o.hands = value();
+      if (o.hands != "right" && o.hands != "left" && o.hands != "both")
+        fail("--hands needs 'right', 'left' or 'both', not '" + o.hands + "'");
+    } else if (a == "--by") {
+      const std::string by = value();
+      if (by != "fit" && by != "template")
+        fail("--by needs 'fit' or 'template', not '" + by + "'");
+      o.by_template = by == "template";
     } else if (a == "--help" || a == "-h") {
       std::printf(
           "usage: evaluate_real MANIFEST.tsv [--gestures a,b,...] [--scale S] [--seed N]"
-          " [--threads N] [--json FILE] [--min-right N] [--log]\n");
+          " [--threads N] [--json FILE] [--min-right N] [--by fit|template]"
+          " [--hands right|left|both] [--log]\n");
       std::exit(0);
     } else if (!a.empty() && a[0] == '-') {
       fail("unknown option '" + a + "' (see --help)");
@@ -108,7 +126,8 @@ Options parse(int argc, char** argv) {
 
 /// One frame's outcome.
 struct Outcome {
-  std::string name, label, predicted, state;
+  std::string name, label, predicted, state, template_name, fingers, handedness;
+  double scale = std::nan(""), fit_rms_mm = std::nan("");
   double rmse_mm = std::nan(""), score_mm = std::nan("");
   bool scored = false, right = false;
 };
@@ -137,6 +156,36 @@ std::string json_number(double v) {
   return buf;
 }
 
+/// The hand track's cluster fitted from every candidate template that is a named pose.
+template <class Cloud>
+handpose::HandFit fit_hand(handpose::HandFitter& fitter, const handpose::HandPoseEstimator& est,
+                           const Cloud& cloud, const handpose::Track& hand) {
+  std::vector<std::uint32_t> members;
+  const auto& remaining = est.background().remaining;
+  const auto& labels = est.clusters().labels;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i] == hand.cluster)
+      members.push_back(remaining[i]);
+  }
+  std::vector<handpose::HandFitStart> starts;
+  std::vector<handpose::HandPose> poses;
+  const auto& known = handpose::HandPose::names();
+  for (const handpose::Candidate& c : hand.candidates) {
+    if (std::find(known.begin(), known.end(), c.template_name) == known.end())
+      continue;
+    poses.push_back(handpose::HandPose::named(c.template_name));
+    starts.push_back({poses.back(), c.T_camera_model, 1.0});
+  }
+  return fitter.search(cloud, members, poses, starts);
+}
+
+std::string describe(const handpose::FingerStates& s) {
+  std::string out;
+  for (const auto f : s.fingers)
+    out += handpose::finger_state_name(f)[0];
+  return out + "/" + handpose::thumb_state_name(s.thumb);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -156,6 +205,12 @@ int main(int argc, char** argv) {
   std::vector<Outcome> outcomes;
   std::map<std::string, LabelRow> rows;
   int scored = 0, right = 0;
+  // One fitter per hand the frames may show; the lower energy decides.
+  std::vector<handpose::HandFitter> fitters;
+  for (const auto h : {handpose::Handedness::right, handpose::Handedness::left}) {
+    if (o.hands == "both" || o.hands == (h == handpose::Handedness::right ? "right" : "left"))
+      fitters.emplace_back(handpose::HandModel({}, handpose::JointLimits::standard(), h));
+  }
   for (const auto& f : frames) {
     handpose::io::DepthParams dp = f.depth;
     dp.scale *= o.scale;
@@ -164,15 +219,39 @@ int main(int argc, char** argv) {
     out.name = f.name;
     out.label = f.label;
     try {
-      const auto cloud = handpose::io::depth_to_cloud(handpose::io::read_png(f.path), dp, f.path);
+      const auto image = handpose::io::read_png(f.path);
+      const auto cloud = handpose::io::depth_to_cloud(image, dp, f.path);
+      for (auto& fitter : fitters) {
+        fitter.set_view(handpose::FitView{dp.intrinsics.fx, dp.intrinsics.fy, dp.intrinsics.cx,
+                                          dp.intrinsics.cy, image.width, image.height});
+      }
       handpose::HandPoseEstimator est(set, ep);
       const handpose::FrameResult& r = est.process(cloud.points);
       out.state = handpose::state_name(r.state);
       const handpose::Track* hand = r.track("hand");
       out.predicted = hand != nullptr ? hand->template_name : "none";
       if (hand != nullptr) {
+        out.template_name = hand->template_name;
         out.rmse_mm = hand->rmse * 1e3;
         out.score_mm = hand->score * 1e3;
+        handpose::HandFit fit;
+        const handpose::HandModel* fitted = nullptr;
+        for (auto& fitter : fitters) {
+          const handpose::HandFit f = fit_hand(fitter, est, cloud.points, *hand);
+          if (f.ok() && (!fit.ok() || f.energy < fit.energy)) {
+            fit = f;
+            fitted = &fitter.model();
+          }
+        }
+        if (fit.ok()) {
+          out.handedness = fit.handedness == handpose::Handedness::left ? "left" : "right";
+          const handpose::FingerStates fs = handpose::finger_states(*fitted, fit.pose);
+          out.fingers = describe(fs);
+          out.scale = fit.scale;
+          out.fit_rms_mm = fit.residuals.data_rms * 1e3;
+          if (!o.by_template)
+            out.predicted = handpose::gesture_of(fs, o.gestures);
+        }
       }
     } catch (const std::exception& e) {
       fail(e.what(), 1);
@@ -189,8 +268,11 @@ int main(int argc, char** argv) {
       right += out.right ? 1 : 0;
     }
     if (o.log) {
-      std::fprintf(stderr, "%s %s -> %s (%s, score %.1f mm)\n", f.name.c_str(), f.label.c_str(),
-                   out.predicted.c_str(), out.state.c_str(), out.score_mm);
+      std::fprintf(stderr,
+                   "%s %s -> %s (%s; template %s, score %.1f mm; fit %s %s, scale %.2f, %.1f mm)\n",
+                   f.name.c_str(), f.label.c_str(), out.predicted.c_str(), out.state.c_str(),
+                   out.template_name.c_str(), out.score_mm, out.handedness.c_str(),
+                   out.fingers.c_str(), out.scale, out.fit_rms_mm);
     }
     outcomes.push_back(out);
   }
@@ -238,7 +320,10 @@ int main(int argc, char** argv) {
       js << (i ? ",\n  " : "\n  ") << "{\"path\": \"" << json_escape(u.name) << "\", \"label\": \""
          << json_escape(u.label) << "\", \"predicted\": \"" << json_escape(u.predicted)
          << "\", \"state\": \"" << u.state << "\", \"rmse_mm\": " << json_number(u.rmse_mm)
-         << ", \"score_mm\": " << json_number(u.score_mm)
+         << ", \"score_mm\": " << json_number(u.score_mm) << ", \"template\": \""
+         << json_escape(u.template_name) << "\", \"handedness\": \"" << u.handedness
+         << "\", \"fingers\": \"" << u.fingers << "\", \"scale\": " << json_number(u.scale)
+         << ", \"fit_rms_mm\": " << json_number(u.fit_rms_mm)
          << ", \"right\": " << (u.right ? "true" : "false") << "}";
     }
     js << "\n]}\n";

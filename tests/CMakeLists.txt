@@ -17,6 +17,7 @@ add_executable(handpose_tests
   segmentation/remove_planes_test.cpp
   segmentation/clustering_test.cpp
   model/hand_model_test.cpp
+  fitting/hand_fitter_test.cpp
   synth/hand_test.cpp
   synth/camera_test.cpp
   synth/templates_test.cpp

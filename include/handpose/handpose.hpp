@@ -12,4 +12,5 @@
 #include <handpose/segmentation.hpp>
 #include <handpose/synth.hpp>
 #include <handpose/model.hpp>
+#include <handpose/fitting.hpp>
 #include <handpose/matching.hpp>

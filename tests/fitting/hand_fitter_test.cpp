@@ -1,0 +1,292 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <handpose/fitting.hpp>
+#include <handpose/synth.hpp>
+#include <support/catch.hpp>
+
+using handpose::Dof;
+using handpose::Handedness;
+using handpose::HandFit;
+using handpose::HandFitStart;
+using handpose::HandFitter;
+using handpose::HandModel;
+using handpose::HandPose;
+
+namespace {
+
+/// The bone a joint of HandJoints rides on.
+int joint_bone(int finger, int joint) {
+  return joint == 0 ? handpose::palm_bone : handpose::finger_bone(finger, joint - 1);
+}
+int thumb_joint_bone(int joint) {
+  return joint == 0 ? handpose::palm_bone : handpose::thumb_bone(joint - 1);
+}
+bool moves(int bone, Dof d) {
+  const auto b = handpose::bone_dofs(bone);
+  return std::find(b.dofs.begin(), b.dofs.begin() + b.count, d) != b.dofs.begin() + b.count;
+}
+
+/// A hand rendered by the ideal camera at `T`: the cloud and the hand's and arm's indices.
+struct Rendered {
+  std::vector<Eigen::Vector3f> points;
+  std::vector<std::uint32_t> indices;
+};
+Rendered render(const HandModel& model, const HandPose& pose, const Eigen::Isometry3d& T) {
+  const handpose::synth::DepthCamera cam = handpose::synth::DepthCamera{}.ideal();
+  auto f = cam.render(handpose::synth::hand_primitives(model, pose, true).transformed(T), 1);
+  Rendered r{f.points, f.indices_of(handpose::synth::Label::hand)};
+  const auto arm = f.indices_of(handpose::synth::Label::arm);
+  r.indices.insert(r.indices.end(), arm.begin(), arm.end());
+  return r;
+}
+
+Eigen::Isometry3d view(double distance) {
+  Eigen::Isometry3d T = handpose::synth::canonical_view(distance);
+  T.rotate(Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.3, 1.0, 0.2).normalized()));
+  return T;
+}
+
+/// Median keypoint error [m] of a fit against the truth.
+double median_error(const HandFit& fit, const HandModel& truth_model, const HandPose& truth,
+                    const Eigen::Isometry3d& T) {
+  const auto k = truth_model.joints(truth).transformed(T).keypoints();
+  std::vector<double> e;
+  for (std::size_t i = 0; i < k.size(); ++i)
+    e.push_back((fit.keypoints[i] - k[i]).norm());
+  std::nth_element(e.begin(), e.begin() + 10, e.end());
+  return e[10];
+}
+
+}  // namespace
+
+TEST_CASE("HandModel::kinematics: each DoF's axis and pivot are how the joints move", "[fitting]") {
+  const HandPose pose = HandPose::named("approach_2");  // every angle inside its limits
+  REQUIRE(pose.violations().empty());
+  for (const Handedness hand : {Handedness::right, Handedness::left}) {
+    const HandModel model({}, handpose::JointLimits::standard(), hand);
+    const auto k = model.kinematics(pose);
+    CHECK(k.joints.thumb[3].isApprox(model.joints(pose).thumb[3]));
+    for (int d = 0; d < handpose::dof_count; ++d) {
+      const Dof dof = static_cast<Dof>(d);
+      constexpr double h = 1e-6;
+      HandPose plus = pose, minus = pose;
+      plus[dof] += h;
+      minus[dof] -= h;
+      const auto jp = model.joints(plus), jm = model.joints(minus);
+      const auto i = static_cast<std::size_t>(d);
+      const auto expect = [&](const Eigen::Vector3d& p, int bone) -> Eigen::Vector3d {
+        return moves(bone, dof) ? Eigen::Vector3d(k.axis[i].cross(p - k.pivot[i]))
+                                : Eigen::Vector3d::Zero();
+      };
+      for (std::size_t f = 0; f < 4; ++f) {
+        for (std::size_t j = 0; j < 4; ++j) {
+          const Eigen::Vector3d fd = (jp.fingers[f][j] - jm.fingers[f][j]) / (2 * h);
+          const auto want =
+              expect(k.joints.fingers[f][j], joint_bone(static_cast<int>(f), static_cast<int>(j)));
+          INFO(handpose::dof_name(dof) << " finger " << f << " joint " << j);
+          CHECK((fd - want).norm() < 1e-6);
+        }
+      }
+      for (std::size_t j = 0; j < 4; ++j) {
+        const Eigen::Vector3d fd = (jp.thumb[j] - jm.thumb[j]) / (2 * h);
+        INFO(handpose::dof_name(dof) << " thumb joint " << j);
+        CHECK((fd - expect(k.joints.thumb[j], thumb_joint_bone(static_cast<int>(j)))).norm() <
+              1e-6);
+      }
+      const Eigen::Vector3d fd = (jp.elbow - jm.elbow) / (2 * h);
+      INFO(handpose::dof_name(dof) << " elbow");
+      CHECK((fd - expect(k.joints.elbow, handpose::forearm_bone)).norm() < 1e-6);
+    }
+  }
+}
+
+TEST_CASE("HandFitter: the analytic Jacobian is the residuals' derivative", "[fitting]") {
+  const HandModel model;
+  const HandPose truth = HandPose::named("approach_2");
+  const Eigen::Isometry3d T = view(0.7);
+  const Rendered r = render(model, truth, T);
+  HandFitter fitter(model);
+  // A state off the truth, so that residuals are not all zero: every angle moved inside its
+  // limits, the hand shifted, turned and scaled.
+  HandFitStart at{HandPose::blend(truth, HandPose::named("approach_3"), 0.4), T, 1.07};
+  at.T_camera_hand.pretranslate(Eigen::Vector3d(0.004, -0.003, 0.006));
+  at.T_camera_hand.rotate(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitX()));
+  (void)fitter.fit(r.points, r.indices, at);  // gathers the points
+  HandFitter::Linearisation lin;
+  fitter.linearise(at, lin);
+  REQUIRE(lin.rows.size() > 200);
+  for (int k = 0; k < handpose::fit_param_count; ++k) {
+    constexpr double h = 1e-6;
+    const auto moved = [&](double sign) {
+      HandFitStart s = at;
+      if (k < 3) {
+        const Eigen::Matrix3d dR =
+            Eigen::AngleAxisd(sign * h, Eigen::Vector3d::Unit(k)).toRotationMatrix();
+        s.T_camera_hand.linear() = dR * at.T_camera_hand.linear();
+      } else if (k < 6) {
+        s.T_camera_hand.translation()[k - 3] += sign * h;
+      } else if (k == 6) {
+        s.scale += sign * h;
+      } else {
+        s.pose.angles[static_cast<std::size_t>(k - 7)] += sign * h;
+      }
+      return fitter.residuals_with(s, at);
+    };
+    const std::vector<double> plus = moved(1.0), minus = moved(-1.0);
+    REQUIRE(plus.size() == lin.rows.size());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < plus.size(); ++i)
+      worst = std::max(worst, std::abs((plus[i] - minus[i]) / (2 * h) - lin.rows[i](k)));
+    INFO("parameter " << k);
+    CHECK(worst < 1e-5);
+  }
+}
+
+TEST_CASE("HandFitter recovers a hand's pose and scale from a start near it", "[fitting]") {
+  for (const double size : {0.9, 1.0, 1.15}) {
+    handpose::HandDimensions dims;
+    dims.scale = size;
+    const HandModel truth_model(dims);
+    const HandPose truth = HandPose::named("gun");
+    const Eigen::Isometry3d T = view(0.7);
+    const Rendered r = render(truth_model, truth, T);
+    HandFitter fitter;
+    HandFitStart start{HandPose::blend(truth, HandPose::named("palm"), 0.3), T, 1.0};
+    start.T_camera_hand.pretranslate(Eigen::Vector3d(0.01, 0.005, 0.01));
+    const HandFit fit = fitter.fit(r.points, r.indices, start);
+    INFO("hand size " << size);
+    REQUIRE(fit.ok());
+    CHECK(fit.pose.violations().empty());
+    CHECK(std::abs(fit.scale - size) < 0.03);
+    CHECK(median_error(fit, truth_model, truth, T) < 0.005);
+    CHECK(fit.residuals.data_rms < 0.002);
+    CHECK(fit.residuals.coverage > 0.9);
+    CHECK(handpose::gesture_of(handpose::finger_states(fitter.model(), fit.pose)) == "gun");
+  }
+}
+
+TEST_CASE("HandFitter::search finds the hand from the cluster's shape alone", "[fitting]") {
+  const HandModel model;
+  std::vector<HandPose> poses;
+  for (const char* n : {"palm", "fist", "gun"})
+    poses.push_back(HandPose::named(n));
+  HandFitter fitter(model);
+  for (const char* name : {"palm", "fist"}) {
+    const Rendered r = render(model, HandPose::named(name), view(0.7));
+    const HandFit fit = fitter.search(r.points, r.indices, poses);
+    REQUIRE(fit.ok());
+    INFO(name);
+    CHECK(median_error(fit, model, HandPose::named(name), view(0.7)) < 0.01);
+    CHECK(handpose::gesture_of(handpose::finger_states(model, fit.pose)) == name);
+  }
+}
+
+TEST_CASE("HandFitter: deterministic, within the limits, statuses and bad parameters",
+          "[fitting]") {
+  const HandModel model;
+  const Rendered r = render(model, HandPose::named("fist"), view(0.7));
+  HandFitter fitter(model);
+  const HandFitStart start{HandPose::named("palm"), view(0.7), 1.2};
+  const HandFit a = fitter.fit(r.points, r.indices, start);
+  const HandFit b = HandFitter(model).fit(r.points, r.indices, start);
+  REQUIRE(a.ok());
+  CHECK(a.pose.angles == b.pose.angles);
+  CHECK(a.T_camera_hand.matrix() == b.T_camera_hand.matrix());
+  CHECK(a.energy == b.energy);
+  CHECK(a.pose.violations().empty());
+  CHECK(a.scale >= fitter.params().min_scale);
+  CHECK(a.scale <= fitter.params().max_scale);
+
+  const std::vector<std::uint32_t> few(r.indices.begin(), r.indices.begin() + 10);
+  CHECK(fitter.fit(r.points, few, start).status == handpose::Status::too_few_points);
+  const std::vector<Eigen::Vector3f> holes(500, Eigen::Vector3f::Constant(std::nanf("")));
+  CHECK(fitter.fit(holes, {}, start).status == handpose::Status::too_few_points);
+  const std::vector<HandPose> poses{HandPose::named("palm")};
+  CHECK(fitter.search(holes, {}, poses).status == handpose::Status::too_few_points);
+
+  const auto bad = [&](auto&& change, const char* field) {
+    handpose::HandFitParams p;
+    change(p);
+    CHECK_THROWS_WITH(HandFitter(model, p), Catch::Matchers::Contains(field));
+  };
+  bad([](auto& p) { p.max_points = 0; }, "max_points");
+  bad([](auto& p) { p.iterations = 0; }, "iterations");
+  bad([](auto& p) { p.huber = std::nan(""); }, "huber");
+  bad([](auto& p) { p.outlier = -1.0; }, "outlier");
+  bad([](auto& p) { p.model_weight = -1.0; }, "model_weight");
+  bad([](auto& p) { p.min_scale = 1.1; }, "min_scale");
+  bad([](auto& p) { p.max_scale = std::numeric_limits<double>::infinity(); }, "max_scale");
+  bad([](auto& p) { p.search_keep = 0; }, "search_keep");
+}
+
+TEST_CASE("Gestures from finger states: every named gesture reads as itself", "[fitting]") {
+  for (const Handedness hand : {Handedness::right, Handedness::left}) {
+    const HandModel model({}, handpose::JointLimits::standard(), hand);
+    for (const char* name : {"palm", "fist", "gun", "pointing", "victory", "thumbs_up", "ok",
+                             "pinch", "count_3", "count_4"}) {
+      INFO(name);
+      CHECK(handpose::gesture_of(handpose::finger_states(model, HandPose::named(name))) == name);
+    }
+    // Half-bent fingers are no named gesture.
+    CHECK(handpose::gesture_of(handpose::finger_states(model, HandPose::named("approach_2"))) ==
+          "other");
+    // Only the names asked for: four fingers with the thumb across are a palm without count_4,
+    // and a pointing hand is no gun.
+    const std::vector<std::string> paper{"palm", "fist", "gun"};
+    CHECK(handpose::gesture_of(handpose::finger_states(model, HandPose::named("count_4")), paper) ==
+          "palm");
+    CHECK(handpose::gesture_of(handpose::finger_states(model, HandPose::named("pointing")),
+                               paper) == "other");
+  }
+  // The thumb's states scale with the hand.
+  handpose::HandDimensions small;
+  small.scale = 0.8;
+  const HandModel model(small);
+  CHECK(handpose::finger_states(model, HandPose::named("gun")).thumb == handpose::ThumbState::out);
+  CHECK(handpose::finger_states(model, HandPose::named("ok")).thumb ==
+        handpose::ThumbState::touching);
+  CHECK(handpose::finger_states(model, HandPose::named("ok")).touched == 0);
+}
+
+TEST_CASE("HandFitter reads ten gestures on synthetic Kinect frames", "[fitting][slow]") {
+  // Each gesture at three turns of the hand, with the full sensor model; the search knows the
+  // ten poses but not which, nor where the hand is. Numbers: benchmarks/README.md.
+  const std::vector<std::string> names{"palm",      "fist", "gun",   "pointing", "victory",
+                                       "thumbs_up", "ok",   "pinch", "count_3",  "count_4"};
+  std::vector<HandPose> poses;
+  for (const auto& n : names)
+    poses.push_back(HandPose::named(n));
+  const HandModel model;
+  const handpose::synth::DepthCamera cam;
+  HandFitter fitter(model);
+  for (const auto& [distance, floor] : {std::pair{1.8, 26}, std::pair{1.2, 24}}) {
+    int right = 0;
+    std::vector<double> errors;
+    for (int turn = 0; turn < 3; ++turn) {
+      for (const auto& truth : names) {
+        Eigen::Isometry3d T = handpose::synth::canonical_view(distance);
+        T.rotate(Eigen::AngleAxisd(0.25 * (turn - 1), Eigen::Vector3d(0.3, 1.0, 0.2).normalized()));
+        const auto f = cam.render(
+            handpose::synth::hand_primitives(model, HandPose::named(truth), true).transformed(T),
+            static_cast<std::uint64_t>(1 + turn));
+        auto idx = f.indices_of(handpose::synth::Label::hand);
+        const auto arm = f.indices_of(handpose::synth::Label::arm);
+        idx.insert(idx.end(), arm.begin(), arm.end());
+        const HandFit fit = fitter.search(f.points, idx, poses);
+        REQUIRE(fit.ok());
+        CHECK(fit.pose.violations().empty());
+        right += handpose::gesture_of(handpose::finger_states(model, fit.pose)) == truth ? 1 : 0;
+        errors.push_back(median_error(fit, model, HandPose::named(truth), T));
+      }
+    }
+    std::nth_element(errors.begin(), errors.begin() + 15, errors.end());
+    std::printf("HandFitter at %.1f m: %d of 30 gestures right, median keypoint error %.1f mm\n",
+                distance, right, errors[15] * 1e3);
+    INFO("at " << distance << " m");
+    CHECK(right >= floor);
+  }
+}
