@@ -6,6 +6,7 @@
 /// fingers' states.
 
 #include <handpose/fitting/fit_params.hpp>
+#include <handpose/fitting/fit_energy.hpp>
 #include <handpose/fitting/fit_parts.hpp>
 #include <handpose/fitting/hand_search.hpp>
 #include <handpose/fitting/hand_fitter.hpp>
