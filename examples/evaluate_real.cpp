@@ -156,15 +156,29 @@ std::string json_number(double v) {
   return buf;
 }
 
-/// The hand track's cluster fitted from every candidate template that is a named pose.
+/// The hand's points (the track's cluster and its neighbourhood) searched from every candidate
+/// template that is a named pose.
 template <class Cloud>
 handpose::HandFit fit_hand(handpose::HandFitter& fitter, const handpose::HandPoseEstimator& est,
                            const Cloud& cloud, const handpose::Track& hand) {
   std::vector<std::uint32_t> members;
   const auto& remaining = est.background().remaining;
   const auto& labels = est.clusters().labels;
+  // The cluster and every point left after the planes within the hand's reach of its centre:
+  // clustering splits a thin finger off at a depth gap.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  std::size_t n = 0;
   for (std::size_t i = 0; i < labels.size(); ++i) {
-    if (labels[i] == hand.cluster)
+    if (labels[i] == hand.cluster) {
+      centre += handpose::point3d(cloud, remaining[i]);
+      ++n;
+    }
+  }
+  centre /= static_cast<double>(std::max<std::size_t>(n, 1));
+  const double reach = handpose::hand_reach(fitter.model(), fitter.params().max_scale);
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i] == hand.cluster ||
+        (handpose::point3d(cloud, remaining[i]) - centre).norm() < reach)
       members.push_back(remaining[i]);
   }
   std::vector<handpose::HandFitStart> starts;

@@ -290,3 +290,18 @@ TEST_CASE("HandFitter reads ten gestures on synthetic Kinect frames", "[fitting]
     CHECK(right >= floor);
   }
 }
+
+TEST_CASE("hand_reach: every keypoint of every named pose lies within it", "[fitting]") {
+  for (const double size : {0.85, 1.0, 1.15}) {
+    handpose::HandDimensions dims;
+    dims.scale = size;
+    const HandModel model(dims);
+    const double reach = handpose::hand_reach(model, 1.25);
+    for (const auto& name : HandPose::names()) {
+      for (const auto& k : model.joints(HandPose::named(name)).keypoints())
+        CHECK(k.norm() * 1.25 < reach);
+    }
+    CHECK(reach < 1.25 * 0.25 * size);  // no farther than a hand's length
+    CHECK(handpose::hand_reach(model, 1.0) == Approx(reach / 1.25));
+  }
+}

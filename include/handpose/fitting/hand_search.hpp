@@ -64,6 +64,18 @@ inline void long_axes(std::span<const Eigen::Vector3d> data, const Eigen::Vector
 
 }  // namespace detail
 
+/// How far the fitted hand can reach from its palm's centre [m]: the extended hand's farthest
+/// keypoint and a fingertip's radius, at the largest scale the fit allows. The points within
+/// this of a hand cluster's centre can be the hand's (a thin finger that clustering split off
+/// at a depth gap is one).
+[[nodiscard]] inline double hand_reach(const HandModel& model, double max_scale) {
+  double far = 0.0;
+  for (const auto& p : model.joints(HandPose{}).keypoints())
+    far = std::max(far, p.norm());
+  const auto& d = model.dimensions();
+  return max_scale * (far + d.finger_radius[1] * d.scale);
+}
+
 /// The starts of a search over `data` (camera frame, the camera at the origin): every pose
 /// of `poses`, at both ends of each long axis, palm towards the camera and away, at scale 1.
 /// With `arm_exit` (where the cluster leaves the image: the arm comes in from there), only at
