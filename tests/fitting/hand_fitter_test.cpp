@@ -208,6 +208,21 @@ TEST_CASE("HandFitter: deterministic, within the limits, statuses and bad parame
   const std::vector<HandPose> poses{HandPose::named("palm")};
   CHECK(fitter.search(holes, {}, poses).status == handpose::Status::too_few_points);
 
+  // A start that is no rigid pose: degenerate, not a throw (it is data, like icp's).
+  HandFitStart nan_start = start;
+  nan_start.T_camera_hand.translation().x() = std::nan("");
+  CHECK(fitter.fit(r.points, r.indices, nan_start).status == handpose::Status::degenerate);
+  HandFitStart sheared = start;
+  sheared.T_camera_hand.linear()(0, 1) += 0.5;
+  CHECK(fitter.fit(r.points, r.indices, sheared).status == handpose::Status::degenerate);
+  HandFitStart no_scale = start;
+  no_scale.scale = std::numeric_limits<double>::infinity();
+  CHECK(fitter.fit(r.points, r.indices, no_scale).status == handpose::Status::degenerate);
+  // A fit after a refused start is unchanged by it.
+  CHECK(fitter.fit(r.points, r.indices, start).energy == a.energy);
+  CHECK_THROWS_WITH(fitter.set_view(handpose::FitView{}), Catch::Matchers::Contains("FitView"));
+  CHECK_FALSE(fitter.view().has_value());
+
   const auto bad = [&](auto&& change, const char* field) {
     handpose::HandFitParams p;
     change(p);

@@ -73,7 +73,8 @@ class HandFitter {
   [[nodiscard]] const std::optional<FitView>& view() const noexcept { return e_.view(); }
 
   /// Fits from `start` the points of `cloud` at `indices` (every point when empty).
-  /// too_few_points when fewer than min_points are finite.
+  /// too_few_points when fewer than min_points are finite; degenerate when the start is no
+  /// rigid pose (not finite, its rotation not orthonormal, or an infinite scale).
   template <point_cloud Cloud>
   [[nodiscard]] HandFit fit(const Cloud& cloud, std::span<const std::uint32_t> indices,
                             const HandFitStart& start) {
@@ -190,6 +191,13 @@ class HandFitter {
     best.handedness = e_.model().handedness();
     if (e_.data().size() < std::min(params().min_points, params().max_points))
       return best;
+    // A start that is no rigid pose (not finite, not a rotation) determines nothing.
+    const Eigen::Matrix3d& R0 = start.T_camera_hand.linear();
+    if (!start.T_camera_hand.matrix().allFinite() || !std::isfinite(start.scale) ||
+        !(R0.transpose() * R0).isIdentity(1e-6) || !(R0.determinant() > 0.0)) {
+      best.status = Status::degenerate;
+      return best;
+    }
     Eigen::Matrix3d R = start.T_camera_hand.linear();
     Eigen::Vector3d t = start.T_camera_hand.translation();
     double s = std::clamp(start.scale, params().min_scale, params().max_scale);
