@@ -22,10 +22,12 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <handpose/cloud/concept.hpp>
+#include <handpose/cloud/eigen.hpp>
 #include <handpose/fitting/fit_params.hpp>
 #include <handpose/fitting/fit_parts.hpp>
 #include <handpose/fitting/hand_search.hpp>
 #include <handpose/model/hand_model.hpp>
+#include <handpose/search/nn_grid.hpp>
 
 namespace handpose {
 
@@ -75,6 +77,8 @@ class FitEnergy {
     std::size_t point = 0, part = 0;
     bool model = false;
     Eigen::Vector3d local = Eigen::Vector3d::Zero();  ///< a model sample's part coordinates
+    /// A data point's contact with its part, at the placement the pair was made at.
+    detail::PartContact contact;
   };
 
   /// The finite points of `cloud` at `indices` (every point when empty), every k-th up to
@@ -99,6 +103,10 @@ class FitEnergy {
         data_.push_back(q);
     }
     spacing_ = median_spacing();
+    ids_.resize(data_.size());
+    for (std::size_t i = 0; i < ids_.size(); ++i)
+      ids_[i] = static_cast<std::uint32_t>(i);
+    grid_.build(data_, ids_);
   }
 
   /// Where the data meets the view's border (the mean of the points within border_px of
@@ -154,7 +162,11 @@ class FitEnergy {
       const Eigen::Vector3d& q) const {
     std::pair<std::size_t, detail::PartContact> best{0, {}};
     for (std::size_t k = 0; k < posed_.parts.size(); ++k) {
-      const detail::PartContact c = detail::contact(posed_.parts[k], posed_, q);
+      // The distance to a part is at least the distance to its sphere.
+      const detail::FitPart& part = posed_.parts[k];
+      if ((q - part.centre).norm() - part.bound >= best.second.distance)
+        continue;
+      const detail::PartContact c = detail::contact(part, posed_, q);
       if (c.distance < best.second.distance)
         best = {k, c};
     }
@@ -207,32 +219,46 @@ class FitEnergy {
     for (std::size_t i = 0; i < data_.size(); ++i) {
       const auto [part, c] = nearest_part(data_[i]);
       if (c.distance < p_.outlier)
-        pairs_.push_back(Correspondence{i, part, false});
+        pairs_.push_back(Correspondence{i, part, false, Eigen::Vector3d::Zero(), c});
     }
     sample_visible_model();
-    for (const Sample& s : samples_) {
-      std::size_t best = 0;
-      double d2 = std::numeric_limits<double>::infinity();
-      for (std::size_t i = 0; i < data_.size(); ++i) {
-        const double e = (data_[i] - s.at).squaredNorm();
-        if (e < d2) {
-          d2 = e;
-          best = i;
-        }
+    for (const Sample& s : samples_)
+      pairs_.push_back(Correspondence{nearest_data(s.at), s.part, true, s.local, {}});
+  }
+
+  /// The data point nearest to `m`: through the grid, or by a scan when the grid declines
+  /// (a point far off the data).
+  [[nodiscard]] std::size_t nearest_data(const Eigen::Vector3d& m) const {
+    const Eigen::Vector3d l = m - grid_.origin();
+    const NnGrid::Query q{static_cast<float>(l.x()), static_cast<float>(l.y()),
+                          static_cast<float>(l.z())};
+    float best_d2 = std::numeric_limits<float>::infinity();
+    NnGrid::Point best{0.0f, 0.0f, 0.0f, 0};
+    if (grid_.nearest_within(q, best_d2, best) == NnGrid::Outcome::found && std::isfinite(best_d2))
+      return best.id;
+    std::size_t nearest = 0;
+    double d2 = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < data_.size(); ++i) {
+      const double e = (data_[i] - m).squaredNorm();
+      if (e < d2) {
+        d2 = e;
+        nearest = i;
       }
-      pairs_.push_back(Correspondence{best, s.part, true, s.local});
     }
+    return nearest;
   }
 
   /// A correspondence's residual at the current placement, and its Jacobian row into `J`
   /// (when given): a data point's signed distance to its part (residual()), or a model
   /// sample's distance to its data point beyond sample_spacings data spacings, the sample moving
-  /// with its part (the forearm's within arm_slack more counting nothing).
-  double linear_residual(const Correspondence& c, FitJacobianRow* J) const {
+  /// with its part (the forearm's within arm_slack more counting nothing). `moved`: the
+  /// placement is not the one the pair was made at (a data point's contact is found again).
+  double linear_residual(const Correspondence& c, FitJacobianRow* J, bool moved = false) const {
     const detail::FitPart& part = posed_.parts[c.part];
     const Eigen::Vector3d& d = data_[c.point];
     if (!c.model) {
-      const detail::PartContact contact = detail::contact(part, posed_, d);
+      // The pair's own contact, unless the hand moved since it was made.
+      const detail::PartContact contact = moved ? detail::contact(part, posed_, d) : c.contact;
       const double r = residual(part, contact.distance);
       if (J != nullptr) {
         detail::distance_jacobian(posed_, part, contact, *J);
@@ -290,11 +316,12 @@ class FitEnergy {
       if (c.model) {
         covered += std::abs(r) < p_.covered ? 1 : 0;
         sum_model += r * r;
-        take(r, p_.model_weight * huber_weight(r, p_.model_huber) / static_cast<double>(n_model),
-             J);
+        take(r, p_.model_weight * huber_weight(r, p_.model_huber) / static_cast<double>(n_model), J,
+             posed_.parts[c.part].bone);
       } else {
         sum_data += r * r;
-        take(r, huber_weight(r, p_.huber) / static_cast<double>(n_data), J);
+        take(r, huber_weight(r, p_.huber) / static_cast<double>(n_data), J,
+             posed_.parts[c.part].bone);
       }
     }
     if (n_data > 0)
@@ -312,9 +339,23 @@ class FitEnergy {
     H_.setZero();
     g_.setZero();
     double energy = 0.0;
-    const auto take = [&](double r, double w, const FitJacobianRow& J) {
-      H_.noalias() += w * J.transpose() * J;
-      g_.noalias() += (w * r) * J.transpose();
+    // A row is zero but for the 7 global columns and its bone's DoFs: only those are summed.
+    std::array<int, 7 + 7> cols{0, 1, 2, 3, 4, 5, 6};
+    const auto take = [&](double r, double w, const FitJacobianRow& J, int bone) {
+      const BoneDofs dofs = bone_dofs(bone);
+      const int n = 7 + dofs.count;
+      for (int k = 0; k < dofs.count; ++k)
+        cols[static_cast<std::size_t>(7 + k)] =
+            7 + static_cast<int>(dofs.dofs[static_cast<std::size_t>(k)]);
+      for (int a = 0; a < n; ++a) {
+        const int i = cols[static_cast<std::size_t>(a)];
+        const double wj = w * J(i);
+        g_(i) += (w * r) * J(i);
+        for (int b = 0; b < n; ++b) {
+          const int j = cols[static_cast<std::size_t>(b)];
+          H_(i, j) += wj * J(j);
+        }
+      }
       energy += w * r * r;
     };
     accumulate(take);
@@ -362,7 +403,7 @@ class FitEnergy {
   void linearise(const HandFitStart& at, Linearisation& out) {
     place(at.pose, at.T_camera_hand.linear(), at.T_camera_hand.translation(), at.scale);
     out = {};
-    const auto take = [&out](double r, double w, const FitJacobianRow& J) {
+    const auto take = [&out](double r, double w, const FitJacobianRow& J, int) {
       out.residuals.push_back(r);
       out.weights.push_back(w);
       out.rows.push_back(J);
@@ -380,7 +421,7 @@ class FitEnergy {
     place(at.pose, at.T_camera_hand.linear(), at.T_camera_hand.translation(), at.scale);
     std::vector<double> r;
     for (const Correspondence& c : pairs)
-      r.push_back(linear_residual(c, nullptr));
+      r.push_back(linear_residual(c, nullptr, true));
     return r;
   }
 
@@ -397,6 +438,8 @@ class FitEnergy {
   std::vector<Eigen::Vector3d> data_;
   double spacing_ = 0.0;  ///< [m] the median distance of a data point to its nearest
   std::vector<double> spacings_;
+  NnGrid grid_;  ///< over data_, for the model samples' nearest points
+  std::vector<std::uint32_t> ids_;
   std::vector<Sample> samples_;
   std::vector<Correspondence> pairs_;
   PosedHand posed_;

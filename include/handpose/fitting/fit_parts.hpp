@@ -41,6 +41,9 @@ struct FitPart {
   /// A capsule's reference direction across its axis, fixed to its bone (a joint axis of the
   /// bone): what a point on its surface is measured round the axis from.
   Eigen::Vector3d ref = Eigen::Vector3d::UnitX();
+  /// A sphere holding the part (centre, radius [m]): what lies farther from it cannot touch it.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double bound = 0.0;
 };
 
 /// The DoF whose joint axis is fixed in a bone (its own last joint, or the next joint's
@@ -112,6 +115,8 @@ struct PosedHand {
       f.b = to_camera(h.b);
       f.radius = s * h.radius;
       f.half = s * h.half;
+      f.centre = f.box ? f.a : Eigen::Vector3d((f.a + f.b) / 2);
+      f.bound = f.box ? f.half.norm() : (f.b - f.a).norm() / 2 + f.radius;
       const int d = bone_reference_dof(h.bone);
       f.ref = d < 0 ? Eigen::Vector3d(R.col(0)) : axis[static_cast<std::size_t>(d)];
       parts.push_back(f);
@@ -227,6 +232,10 @@ inline void distance_jacobian(const PosedHand& h, const FitPart& part, const Par
   for (std::size_t i = 0; i < h.parts.size(); ++i) {
     const FitPart& c = h.parts[i];
     if (i == self)
+      continue;
+    // A part whose sphere the sight line misses cannot hide m.
+    const double along = std::clamp(c.centre.dot(dir), 0.0, stop);
+    if ((c.centre - along * dir).squaredNorm() > c.bound * c.bound)
       continue;
     if (c.box) {
       const Eigen::Vector3d o = h.R.transpose() * (-c.a), v = h.R.transpose() * dir;
