@@ -122,11 +122,6 @@ struct PosedHand {
       parts.push_back(f);
     }
   }
-
-  /// `p` (camera frame) in the hand frame, unscaled.
-  [[nodiscard]] Eigen::Vector3d to_hand(const Eigen::Vector3d& p) const {
-    return R.transpose() * (p - t);
-  }
 };
 
 /// A point on a part given in the part's own coordinates, so that it moves with the part: for

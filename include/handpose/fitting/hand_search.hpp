@@ -31,18 +31,16 @@ struct HandFitStart {
 
 namespace detail {
 
-/// How far the posed hand reaches along its +y (towards the fingertips) and back along -y
-/// from the palm's centre [m, at the model's scale].
+/// How far the posed hand reaches along its +y (towards the fingertips) from the palm's
+/// centre [m, at the model's scale].
 struct PoseReach {
-  double forward = 0.0, back = 0.0;
+  double forward = 0.0;
 };
 [[nodiscard]] inline PoseReach pose_reach(const HandModel& model, const HandPose& pose) {
   const auto k = model.joints(pose).keypoints();
   PoseReach r;
-  for (const auto& p : k) {
+  for (const auto& p : k)
     r.forward = std::max(r.forward, p.y());
-    r.back = std::max(r.back, -p.y());
-  }
   const auto& d = model.dimensions();
   r.forward += d.finger_radius[1] * d.scale;
   return r;
