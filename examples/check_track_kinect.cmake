@@ -54,6 +54,18 @@ elseif(CASE STREQUAL "nyu")
   expect_contains("${json}" "\"source\": \"depth_1_0000001.png\"")
   expect_contains("${json}" "\"role\": \"hand\", \"template\": \"palm\"")
   expect_contains("${out}" "hand templates chosen: palm 1")
+  # The fitted hand: its gesture, handedness, scale, finger states and 21 keypoints.
+  foreach(key "\"gesture\": \"palm\"" "\"handedness\": " "\"scale\": "
+          "\"fingers\": {\"index\": \"extended\"" "\"keypoints\": [[" "\"joint_angles\": ["
+          "\"fit\": {\"data_rms\": ")
+    expect_contains("${json}" "${key}")
+  endforeach()
+  string(REGEX MATCH "\"keypoints\": \[[^]]*\]( *, *\[[^]]*\])*\]" kp "${json}")
+  string(REGEX MATCHALL "\\[[^][]*\\]" points "${kp}")
+  list(LENGTH points n)
+  if(NOT n EQUAL 21)
+    message(FATAL_ERROR "expected 21 keypoints, got ${n}: ${kp}")
+  endif()
 elseif(CASE STREQUAL "pcd")
   # PCL's Kinect tabletop frame (a milk carton, no hand): the object templates find it.
   run_ok(--pcd ${DATA}/pcl_test/milk_cartoon_all_small_clorox.pcd --mode auto

@@ -81,6 +81,11 @@ Options parse(int argc, char** argv) {
 
 using handpose::examples::percentile;
 
+// JSON has no NaN: null.
+std::string json_number(double v) {
+  return std::isfinite(v) ? std::to_string(v) : "null";
+}
+
 struct Report : handpose::examples::Accuracy {
   std::string sequence;
   double planes = 0, clusters = 0, matching = 0, total = 0, first_ms = 0;
@@ -123,6 +128,8 @@ Report run(const std::string& name, const Options& o, const handpose::TemplateSe
         const double mm = (t.T_camera_model.translation() - T.translation()).norm() * 1e3;
         std::fprintf(stderr, " | %s %s %.1f mm rmse %.2f mm score %.2f mm fit %.2f", t.role.c_str(),
                      t.template_name.c_str(), mm, t.rmse * 1e3, t.score * 1e3, t.fitness);
+        if (t.hand)
+          std::fprintf(stderr, " fitted %s scale %.2f", t.hand->gesture.c_str(), t.hand->fit.scale);
       }
       std::fprintf(stderr, "\n");
     }
@@ -139,17 +146,18 @@ int main(int argc, char** argv) {
   tp.distance = o.hand_distance;
   const auto templates = hs::make_templates(tp);
   std::vector<Report> reports;
-  std::printf("%-9s %6s %8s %8s %8s %8s %8s %9s %9s %8s %7s %9s %9s\n", "sequence", "frames",
-              "accuracy", "rot_med", "rot_p95", "tr_med", "tr_p95", "object_id", "obj_tr_med",
-              "rmse_med", "fps", "track_med", "first_ms");
+  std::printf("%-9s %6s %8s %8s %8s %8s %8s %8s %8s %9s %9s %8s %7s %9s %9s\n", "sequence",
+              "frames", "accuracy", "fit_acc", "kp_med", "rot_med", "rot_p95", "tr_med", "tr_p95",
+              "object_id", "obj_tr_med", "rmse_med", "fps", "track_med", "first_ms");
   for (const auto& name : o.sequences) {
     const Report r = run(name, o, templates);
     const double n = std::max(1, r.frames - 1);
     std::printf(
-        "%-9s %6d %7.1f%% %7.2f° %7.2f° %6.2fmm %6.2fmm %9s %8.2fmm %6.2fmm %7.1f %7.2fms "
-        "%7.1fms\n",
-        name.c_str(), r.frames, 100.0 * r.correct / r.frames, percentile(r.rot_deg, 0.5),
-        percentile(r.rot_deg, 0.95), percentile(r.trans_mm, 0.5), percentile(r.trans_mm, 0.95),
+        "%-9s %6d %7.1f%% %7.1f%% %6.2fmm %7.2f° %7.2f° %6.2fmm %6.2fmm %9s %8.2fmm %6.2fmm "
+        "%7.1f %7.2fms %7.1fms\n",
+        name.c_str(), r.frames, 100.0 * r.correct / r.frames, 100.0 * r.fit_accuracy(),
+        percentile(r.keypoint_mm, 0.5), percentile(r.rot_deg, 0.5), percentile(r.rot_deg, 0.95),
+        percentile(r.trans_mm, 0.5), percentile(r.trans_mm, 0.95),
         r.object_mm.empty() ? "-" : (r.object_identified ? "yes" : "no"),
         percentile(r.object_mm, 0.5), percentile(r.rmse_mm, 0.5), 1000.0 * n / r.total,
         percentile(r.tracking_ms, 0.5), r.first_ms);
@@ -175,6 +183,8 @@ int main(int argc, char** argv) {
       const double n = std::max(1, r.frames - 1);
       out << (k ? ", " : "") << "{\"name\": \"" << r.sequence << "\", \"frames\": " << r.frames
           << ", \"gesture_accuracy\": " << static_cast<double>(r.correct) / r.frames
+          << ", \"fit_gesture_accuracy\": " << json_number(r.fit_accuracy())
+          << ", \"keypoint_error_mm_median\": " << json_number(percentile(r.keypoint_mm, 0.5))
           << ", \"rotation_error_deg\": {\"median\": " << percentile(r.rot_deg, 0.5)
           << ", \"p95\": " << percentile(r.rot_deg, 0.95) << "}"
           << ", \"translation_error_mm\": {\"median\": " << percentile(r.trans_mm, 0.5)

@@ -9,10 +9,10 @@
 //                 [--json FILE] [--min-right N] [--by fit|template] [--hands right|left|both]
 //                 [--log]
 //
-// The gesture is the fitted hand's (--by fit, the default): the hand track's cluster is searched
-// by HandFitter from the candidate templates' named poses, for each hand of --hands (the lower
-// energy wins), and its finger states name the gesture among --gestures (or `other`). With
-// --by template it is the template the paper's matching chose. A frame is right when the
+// The gesture is the hand track's label: the fitted hand's (--by fit, the default; the
+// estimator fits each hand of --hands and keeps the one that explains the points better), whose
+// finger states name the gesture among --gestures (or `other`); with --by template, the
+// template the paper's matching chose. A frame is right when the
 // gesture is its label; `pointing` also counts as right as `gun` when `pointing` is not among
 // the gestures (the paper's set has no pointing). Frames
 // labelled `other` are not scored: the table says what came back for them. --scale S multiplies
@@ -156,43 +156,6 @@ std::string json_number(double v) {
   return buf;
 }
 
-/// The hand's points (the track's cluster and its neighbourhood) searched from every candidate
-/// template that is a named pose.
-template <class Cloud>
-handpose::HandFit fit_hand(handpose::HandFitter& fitter, const handpose::HandPoseEstimator& est,
-                           const Cloud& cloud, const handpose::Track& hand) {
-  std::vector<std::uint32_t> members;
-  const auto& remaining = est.background().remaining;
-  const auto& labels = est.clusters().labels;
-  // The cluster and every point left after the planes within the hand's reach of its centre:
-  // clustering splits a thin finger off at a depth gap.
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < labels.size(); ++i) {
-    if (labels[i] == hand.cluster) {
-      centre += handpose::point3d(cloud, remaining[i]);
-      ++n;
-    }
-  }
-  centre /= static_cast<double>(std::max<std::size_t>(n, 1));
-  const double reach = handpose::hand_reach(fitter.model(), fitter.params().max_scale);
-  for (std::size_t i = 0; i < labels.size(); ++i) {
-    if (labels[i] == hand.cluster ||
-        (handpose::point3d(cloud, remaining[i]) - centre).norm() < reach)
-      members.push_back(remaining[i]);
-  }
-  std::vector<handpose::HandFitStart> starts;
-  std::vector<handpose::HandPose> poses;
-  const auto& known = handpose::HandPose::names();
-  for (const handpose::Candidate& c : hand.candidates) {
-    if (std::find(known.begin(), known.end(), c.template_name) == known.end())
-      continue;
-    poses.push_back(handpose::HandPose::named(c.template_name));
-    starts.push_back({poses.back(), c.T_camera_model, 1.0});
-  }
-  return fitter.search(cloud, members, poses, starts);
-}
-
 std::string describe(const handpose::FingerStates& s) {
   std::string out;
   for (const auto f : s.fingers)
@@ -219,12 +182,11 @@ int main(int argc, char** argv) {
   std::vector<Outcome> outcomes;
   std::map<std::string, LabelRow> rows;
   int scored = 0, right = 0;
-  // One fitter per hand the frames may show; the lower energy decides.
-  std::vector<handpose::HandFitter> fitters;
-  for (const auto h : {handpose::Handedness::right, handpose::Handedness::left}) {
-    if (o.hands == "both" || o.hands == (h == handpose::Handedness::right ? "right" : "left"))
-      fitters.emplace_back(handpose::HandModel({}, handpose::JointLimits::standard(), h));
-  }
+  ep.matcher.fit.label =
+      o.by_template ? handpose::LabelSource::template_ : handpose::LabelSource::fitted;
+  ep.matcher.fit.hands = o.hands == "right"  ? handpose::FitHands::right
+                         : o.hands == "left" ? handpose::FitHands::left
+                                             : handpose::FitHands::both;
   for (const auto& f : frames) {
     handpose::io::DepthParams dp = f.depth;
     dp.scale *= o.scale;
@@ -235,36 +197,23 @@ int main(int argc, char** argv) {
     try {
       const auto image = handpose::io::read_png(f.path);
       const auto cloud = handpose::io::depth_to_cloud(image, dp, f.path);
-      for (auto& fitter : fitters) {
-        fitter.set_view(handpose::FitView{dp.intrinsics.fx, dp.intrinsics.fy, dp.intrinsics.cx,
-                                          dp.intrinsics.cy, image.width, image.height});
-      }
+      ep.matcher.fit.view = handpose::FitView{dp.intrinsics.fx, dp.intrinsics.fy, dp.intrinsics.cx,
+                                              dp.intrinsics.cy, image.width,      image.height};
       handpose::HandPoseEstimator est(set, ep);
       const handpose::FrameResult& r = est.process(cloud.points);
       out.state = handpose::state_name(r.state);
       const handpose::Track* hand = r.track("hand");
       out.predicted = hand != nullptr ? hand->template_name : "none";
       if (hand != nullptr) {
-        out.template_name = hand->template_name;
+        out.template_name = hand->matched_template;
         out.rmse_mm = hand->rmse * 1e3;
         out.score_mm = hand->score * 1e3;
-        handpose::HandFit fit;
-        const handpose::HandModel* fitted = nullptr;
-        for (auto& fitter : fitters) {
-          const handpose::HandFit f = fit_hand(fitter, est, cloud.points, *hand);
-          if (f.ok() && (!fit.ok() || f.energy < fit.energy)) {
-            fit = f;
-            fitted = &fitter.model();
-          }
-        }
-        if (fit.ok()) {
+        if (hand->hand) {
+          const handpose::HandFit& fit = hand->hand->fit;
           out.handedness = fit.handedness == handpose::Handedness::left ? "left" : "right";
-          const handpose::FingerStates fs = handpose::finger_states(*fitted, fit.pose);
-          out.fingers = describe(fs);
+          out.fingers = describe(hand->hand->fingers);
           out.scale = fit.scale;
           out.fit_rms_mm = fit.residuals.data_rms * 1e3;
-          if (!o.by_template)
-            out.predicted = handpose::gesture_of(fs, o.gestures);
         }
       }
     } catch (const std::exception& e) {

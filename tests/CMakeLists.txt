@@ -22,6 +22,7 @@ add_executable(handpose_tests
   synth/camera_test.cpp
   synth/templates_test.cpp
   matching/geodesic_test.cpp
+  matching/hand_fit_test.cpp
   matching/matcher_test.cpp
   matching/real_data_test.cpp
   matching/parts_test.cpp
@@ -52,7 +53,10 @@ check_cxx_compiler_flag(-march=native HANDPOSE_HAS_MARCH_NATIVE)
 if(HANDPOSE_HAS_MARCH_NATIVE)
   add_executable(handpose_native_alignment alignment/misaligned_new.cpp)
   target_link_libraries(handpose_native_alignment PRIVATE handpose::handpose)
-  target_compile_options(handpose_native_alignment PRIVATE ${HANDPOSE_WARNINGS} -march=native)
+  # GCC 12 takes Eigen's AVX-512 reductions (predux, in avx512fintrin.h) for reads of
+  # uninitialised values, a false positive of Eigen's own code outside handpose.
+  target_compile_options(handpose_native_alignment PRIVATE ${HANDPOSE_WARNINGS} -march=native
+                         $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   add_test(NAME native_alignment COMMAND handpose_native_alignment)
 endif()
 

@@ -60,8 +60,12 @@ namespace handpose::examples {
 /// Accuracy of a run against the ground truth, frame by frame.
 struct Accuracy {
   int frames = 0, correct = 0, touching = 0, interaction_chosen = 0;
+  /// Frames whose true gesture finger states can name (has_gesture_rule), and those whose
+  /// fitted hand read as it: the fit's gesture accuracy whichever label the track reports.
+  int fit_frames = 0, fit_correct = 0;
   bool object_identified = false;
   std::vector<double> rot_deg, trans_mm, object_mm, rmse_mm;
+  std::vector<double> keypoint_mm;  ///< per fitted frame, the mean of the 21 keypoints' errors
 
   void add(const FrameResult& res, const synth::FrameTruth& truth) {
     const bool first = frames == 0;
@@ -81,6 +85,7 @@ struct Accuracy {
           (hand->T_camera_model.translation() - truth.T_camera_hand.translation()).norm() * 1e3);
       rmse_mm.push_back(hand->rmse * 1e3);
     }
+    add_fit(hand, truth);
     const Track* object = res.track("object");
     if (!truth.object.empty() && object != nullptr) {
       if (first)
@@ -89,6 +94,21 @@ struct Accuracy {
           (object->T_camera_model.translation() - truth.T_camera_object.translation()).norm() *
           1e3);
     }
+  }
+  void add_fit(const Track* hand, const synth::FrameTruth& truth) {
+    const bool nameable = !truth.touching && has_gesture_rule(truth.gesture);
+    fit_frames += nameable ? 1 : 0;
+    if (hand == nullptr || !hand->hand)
+      return;
+    fit_correct += nameable && hand->hand->gesture == truth.gesture ? 1 : 0;
+    const auto want = truth.joints.keypoints();
+    double sum = 0.0;
+    for (std::size_t k = 0; k < want.size(); ++k)
+      sum += (hand->hand->fit.keypoints[k] - want[k]).norm();
+    keypoint_mm.push_back(sum / static_cast<double>(want.size()) * 1e3);
+  }
+  [[nodiscard]] double fit_accuracy() const {
+    return fit_frames > 0 ? static_cast<double>(fit_correct) / fit_frames : std::nan("");
   }
   [[nodiscard]] double gesture_accuracy() const {
     return frames > 0 ? static_cast<double>(correct) / frames : 0.0;

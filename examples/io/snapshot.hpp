@@ -99,4 +99,35 @@ void draw_template(Canvas& c, const Points& model, const Eigen::Isometry3d& T, c
   }
 }
 
+/// Draws a hand's 21 keypoints [m, camera frame] in the common order (wrist; thumb CMC, MCP,
+/// IP, tip; index to little: MCP, PIP, DIP, tip) as a skeleton: each finger's chain from the
+/// wrist, in `colour`, the joints as dots.
+template <class Keypoints>
+void draw_skeleton(Canvas& c, const Keypoints& kp, const Intrinsics& k,
+                   std::array<std::uint8_t, 3> colour = {250, 70, 60}) {
+  if (kp.size() < 21)
+    return;
+  const auto segment = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    double ua = 0, va = 0, ub = 0, vb = 0;
+    if (!c.project(a, k, ua, va) || !c.project(b, k, ub, vb))
+      return;
+    const int steps = std::max(1, static_cast<int>(std::hypot(ub - ua, vb - va)));
+    for (int s = 0; s <= steps; ++s) {
+      const double t = static_cast<double>(s) / steps;
+      c.dot(ua + t * (ub - ua), va + t * (vb - va), colour);
+    }
+  };
+  for (std::size_t finger = 0; finger < 5; ++finger) {
+    const std::size_t first = 1 + 4 * finger;
+    segment(kp[0], kp[first]);
+    for (std::size_t j = first; j + 1 < first + 4; ++j)
+      segment(kp[j], kp[j + 1]);
+  }
+  for (std::size_t j = 0; j < 21; ++j) {
+    double u = 0, v = 0;
+    if (c.project(kp[j], k, u, v))
+      c.dot(u, v, {255, 255, 255}, 1);
+  }
+}
+
 }  // namespace handpose::io

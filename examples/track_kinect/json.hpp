@@ -49,6 +49,41 @@ inline std::string json_matrix(const Eigen::Isometry3d& T) {
   return out + "]";
 }
 
+inline std::string json_vector(const Eigen::Vector3d& v) {
+  std::string out = "[";
+  for (int k = 0; k < 3; ++k) {
+    out += k ? ", " : "";
+    out += json_number(v[k]);
+  }
+  return out + "]";
+}
+
+/// The fitted hand's fields of a track: its gesture, handedness, scale, finger states, the 21
+/// keypoints [m] in the camera frame, the 26 joint angles [rad] and the fit's residuals.
+inline std::string json_fitted_hand(const handpose::FittedHand& h) {
+  const handpose::HandFit& f = h.fit;
+  std::string s = ", \"gesture\": " + json_string(h.gesture) + ", \"handedness\": " +
+                  json_string(f.handedness == handpose::Handedness::left ? "left" : "right") +
+                  ", \"scale\": " + json_number(f.scale) + ", \"fingers\": {";
+  static constexpr const char* names[] = {"index", "middle", "ring", "little"};
+  for (std::size_t k = 0; k < 4; ++k)
+    s += std::string(k ? ", " : "") + "\"" + names[k] +
+         "\": " + json_string(handpose::finger_state_name(h.fingers.fingers[k]));
+  s += ", \"thumb\": " + json_string(handpose::thumb_state_name(h.fingers.thumb)) +
+       "}, \"keypoints\": [";
+  for (std::size_t k = 0; k < f.keypoints.size(); ++k)
+    s += (k ? ", " : "") + json_vector(f.keypoints[k]);
+  s += "], \"joint_angles\": [";
+  for (std::size_t k = 0; k < f.pose.angles.size(); ++k)
+    s += (k ? ", " : "") + json_number(f.pose.angles[k]);
+  const handpose::HandFitResiduals& r = f.residuals;
+  return s + "], \"fit\": {\"data_rms\": " + json_number(r.data_rms) +
+         ", \"model_rms\": " + json_number(r.model_rms) +
+         ", \"inlier_share\": " + json_number(r.inlier_share) +
+         ", \"coverage\": " + json_number(r.coverage) + ", \"energy\": " + json_number(f.energy) +
+         ", \"iterations\": " + std::to_string(f.iterations) + "}";
+}
+
 inline std::string json_frame(long frame, const handpose::FrameResult& r, const Input& in) {
   std::string s =
       "{\"frame\": " + std::to_string(frame) + ", \"state\": " + json_string(state_name(r.state));
@@ -61,6 +96,8 @@ inline std::string json_frame(long frame, const handpose::FrameResult& r, const 
     const auto& t = r.tracks[k];
     s += (k ? ", " : "") + std::string("{\"role\": ") + json_string(t.role) +
          ", \"template\": " + json_string(t.template_name) +
+         ", \"matched_template\": " + json_string(t.matched_template) +
+         (t.hand ? json_fitted_hand(*t.hand) : std::string()) +
          ", \"T_camera_model\": " + json_matrix(t.T_camera_model) +
          ", \"rmse\": " + json_number(t.rmse) + ", \"score\": " + json_number(t.score) +
          ", \"fitness\": " + json_number(t.fitness) +

@@ -39,6 +39,18 @@ inline std::string live_view(const std::string& what, long frame, long total, do
     std::snprintf(buf, sizeof buf, "\n%-6s %-14s rmse %5.1f mm  fitness %.2f\n", t.role.c_str(),
                   t.template_name.c_str(), t.rmse * 1e3, t.fitness);
     s += buf;
+    if (t.hand) {
+      const auto& f = t.hand->fit;
+      std::string fingers;
+      for (const auto st : t.hand->fingers.fingers)
+        fingers += std::string(fingers.empty() ? "" : " ") + handpose::finger_state_name(st);
+      std::snprintf(
+          buf, sizeof buf, "  fitted %s hand: %s (%s, thumb %s), scale %.2f, fit %.1f mm\n",
+          f.handedness == handpose::Handedness::left ? "left" : "right", t.hand->gesture.c_str(),
+          fingers.c_str(), handpose::thumb_state_name(t.hand->fingers.thumb), f.scale,
+          f.residuals.data_rms * 1e3);
+      s += buf;
+    }
     double top = 0.0;
     for (const auto& c : t.candidates)
       top = std::max(top, c.probability);
@@ -50,7 +62,7 @@ inline std::string live_view(const std::string& what, long frame, long total, do
         bar += k < n ? "\u2588" : "\u00b7";
       std::snprintf(buf, sizeof buf, "  %-14s %s %5.3f  %5.1f mm%s\n", c.template_name.c_str(),
                     bar.c_str(), c.probability, c.rmse * 1e3,
-                    c.template_name == t.template_name ? "  <" : "");
+                    c.template_name == t.matched_template ? "  <" : "");
       s += buf;
     }
   }

@@ -49,6 +49,10 @@ int main(int argc, char** argv) {
   Input in;
   const auto start = std::chrono::steady_clock::now();
   while (!g_stop && (o.max_frames < 0 || stats.frames < o.max_frames) && src->next(in)) {
+    if (in.width > 0) {
+      const io::Intrinsics k = src->intrinsics();
+      est->set_view(handpose::FitView{k.fx, k.fy, k.cx, k.cy, in.width, in.height});
+    }
     // A source without time stamps (files) is taken as frames 1/30 s apart.
     const handpose::FrameResult& r =
         in.stamp_s ? est->process(in.points, *in.stamp_s) : est->process(in.points);

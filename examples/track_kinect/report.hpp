@@ -114,8 +114,10 @@ class Report {
     io::draw_cloud(canvas, in.points, k, est.background().remaining, est.clusters().labels, 0.4,
                    3.0);
     for (const auto& t : r.tracks) {
-      if (const handpose::Template* tpl = est.matcher().templates().find(t.template_name))
+      if (const handpose::Template* tpl = est.matcher().templates().find(t.matched_template))
         io::draw_template(canvas, tpl->cloud, t.T_camera_model, k);
+      if (t.hand)
+        io::draw_skeleton(canvas, t.hand->fit.keypoints, k);
     }
     char name[64];
     std::snprintf(name, sizeof name, "frame_%05ld.png", frame);

@@ -33,6 +33,7 @@ struct Input {
   std::optional<hs::FrameTruth> truth;
   std::string label;              // file name, or empty
   std::optional<double> stamp_s;  // [s] the sensor's time stamp, where the source has one
+  int width = 0, height = 0;      // an organised cloud's image size [px]; 0: not organised
 };
 
 class Source {
@@ -57,6 +58,8 @@ class SyntheticSource : public Source {
     if (i_ >= seq_.size())
       return false;
     in.points = seq_.render(i_).points;
+    in.width = seq_.camera.width;
+    in.height = seq_.camera.height;
     in.truth = seq_.frames[i_].truth;
     in.label.clear();
     in.stamp_s = seq_.frames[i_].time;
@@ -108,13 +111,17 @@ class FileSource : public Source {
     in.truth.reset();
     in.stamp_s.reset();  // files carry no clock
     in.label = fs::path(f).filename().string();
+    in.width = in.height = 0;
     try {
       if (kind_ == "ply") {
         in.points = io::read_ply(f);
       } else if (kind_ == "pcd") {
         in.points = io::read_pcd(f).points;
       } else {
-        in.points = io::depth_to_cloud(io::read_png(f), depth_, f).points;
+        auto cloud = io::depth_to_cloud(io::read_png(f), depth_, f);
+        in.points = std::move(cloud.points);
+        in.width = cloud.width;
+        in.height = cloud.height;
       }
     } catch (const std::exception& e) {
       die(e.what(), 1);
@@ -241,6 +248,8 @@ class OpenNiSource : public Source {
     }
     in.truth.reset();
     in.label.clear();
+    in.width = w;
+    in.height = h;
     in.stamp_s = static_cast<double>(f.getTimestamp()) * 1e-6;  // OpenNI2: microseconds
     return true;
   }

@@ -6,7 +6,9 @@
 // (tests/golden/golden_trace.txt, written by handpose_golden_record).
 //
 // A line: <sequence> <seed> <frame> <state> <track count>, then per track
-// <role> <template> <T_camera_model's top 3 x 4, row by row> <rmse> <score>.
+// <role> <template> <T_camera_model's top 3 x 4, row by row> <rmse> <score>, then the fitted
+// hand (`-` without one): <reported label> <fitted gesture> <handedness> <scale> <energy>
+// <wrist, thumb tip and index tip keypoints>.
 #include <cstdint>
 #include <cstdio>
 #include <functional>
@@ -37,13 +39,25 @@ inline constexpr int golden_threads = 2;
     line += buf;
   };
   for (const auto& t : r.tracks) {
-    line += " " + t.role + " " + (t.template_name.empty() ? "-" : t.template_name);
+    line += " " + t.role + " " + (t.matched_template.empty() ? "-" : t.matched_template);
     for (int i = 0; i < 3; ++i) {
       for (int j = 0; j < 4; ++j)
         number(t.T_camera_model.matrix()(i, j));
     }
     number(t.rmse);
     number(t.score);
+    if (!t.hand) {
+      line += " -";
+      continue;
+    }
+    const HandFit& f = t.hand->fit;
+    line += " " + t.template_name + " " + t.hand->gesture +
+            (f.handedness == Handedness::left ? " left" : " right");
+    number(f.scale);
+    number(f.energy);
+    for (const int k : {0, 4, 8})  // the wrist, the thumb's and the index finger's tips
+      for (int j = 0; j < 3; ++j)
+        number(f.keypoints[static_cast<std::size_t>(k)][j]);
   }
   return line;
 }

@@ -252,7 +252,7 @@ TEST_CASE("a new search starts on the nearest large cluster, or on the largest w
   const Track* h = nearest.process(frame).track("hand");
   REQUIRE(h != nullptr);
   CHECK(translation_error(*h, spec.T_camera_hand) < 0.02);
-  CHECK(h->template_name == "palm");
+  CHECK(h->matched_template == "palm");
 
   p.matcher.clusters.hand_share = 1.0;
   HandPoseEstimator largest(only({"palm", "fist"}), p);
@@ -584,9 +584,10 @@ TEST_CASE("the gesture templates are scored on the same points: approach_2 at 2.
   CHECK(approach_2(p) <= 5);
 }
 
-TEST_CASE("process(cloud, stamp): the 30 Hz stamps give what frames without a stamp give; a "
-          "stamp that is not finite is refused and changes nothing",
-          "[matching]") {
+TEST_CASE(
+    "process(cloud, stamp): the 30 Hz stamps give what frames without a stamp give; a "
+    "stamp that is not finite is refused and changes nothing",
+    "[matching]") {
   const auto seq = hs::make_sequence("static", {.seed = 2});
   HandPoseEstimator plain(only({"palm", "gun", "fist"}), gesture_params());
   HandPoseEstimator stamped(only({"palm", "gun", "fist"}), gesture_params());
@@ -610,7 +611,9 @@ TEST_CASE("process(cloud, stamp): the 30 Hz stamps give what frames without a st
 
 namespace {
 double fake_ms = 0.0;
-double ticking_clock() { return fake_ms += 1.0; }  // 1 ms a reading
+double ticking_clock() {
+  return fake_ms += 1.0;
+}  // 1 ms a reading
 }  // namespace
 
 TEST_CASE("stage timings come from the caller's clock: one reading before and after each stage",

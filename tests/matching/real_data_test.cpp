@@ -56,7 +56,8 @@ namespace {
 
 // The SR305 open-palm frames (a coded-light sensor 0.5-0.6 m from the person), each through a
 // fresh estimator: how many of the 8 give a palm, with the crop and geodesic front as set.
-int sr305_palms(double crop_extent, bool geodesic) {
+// `fitted`: the track's label (the fitted hand's gesture), else the template's.
+int sr305_palms(double crop_extent, bool geodesic, bool fitted = true) {
   io::DepthParams dp;
   dp.scale = 0.000125;  // SOURCES.md: depth_mm = value x 0.125
   dp.intrinsics = {476.007, 476.007, 313.683, 242.755};
@@ -74,7 +75,7 @@ int sr305_palms(double crop_extent, bool geodesic) {
     handpose::HandPoseEstimator est(paper_gestures(), ep);
     const handpose::Track* hand = est.process(cloud.points).track("hand");
     REQUIRE(hand != nullptr);
-    palms += hand->template_name == "palm" ? 1 : 0;
+    palms += (fitted ? hand->template_name : hand->matched_template) == "palm" ? 1 : 0;
   }
   return palms;
 }
@@ -86,8 +87,10 @@ TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is fo
   // In most frames the hand and the body behind it form one cluster 0.5-0.66 m wide. A
   // cluster wider than a hand is searched on its fronts (ClusterParams::crop_extent,
   // crop_radius, crop_geodesic): the points around its point nearest the camera, and around
-  // its geodesic extremity. Without them, fewer: the next test.
+  // its geodesic extremity. Without them, fewer templates find it: the next test. The fitted
+  // hand, on the front the templates chose, is a palm too.
   CHECK(sr305_palms(0.45, true) == 8);
+  CHECK(sr305_palms(0.45, true, false) == 8);
   handpose::EstimatorParams bad;
   bad.matcher.clusters.crop_radius = 0.0;
   CHECK_THROWS_WITH(handpose::HandPoseEstimator(paper_gestures(), bad), Contains("crop_radius"));
@@ -95,10 +98,10 @@ TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is fo
 
 TEST_CASE("the SR305 open-palm frames: as one cluster or on the nearest front alone, fewer",
           "[matching][real][slow]") {
-  // As one cluster, 5 of the 8 are a palm (3 before the gesture templates shared their score
-  // box, ScoreParams::shared_box); with the nearest point's front alone, 6 (frame 50
+  // By the templates: as one cluster, 5 of the 8 are a palm (3 before the gesture templates shared
+  // their score box, ScoreParams::shared_box); with the nearest point's front alone, 6 (frame 50
   // holds the arm out sideways, frame 170 reaches down from above: their nearest points are on
   // the body and the arm).
-  CHECK(sr305_palms(0.45, false) <= 6);
-  CHECK(sr305_palms(0.0, true) <= 5);
+  CHECK(sr305_palms(0.45, false, false) <= 6);
+  CHECK(sr305_palms(0.0, true, false) <= 5);
 }

@@ -131,6 +131,13 @@ struct GestureRule {
   return rules;
 }
 
+/// Whether `name` is a gesture of the table (gesture_rules()).
+[[nodiscard]] inline bool has_gesture_rule(std::string_view name) {
+  const auto& rules = gesture_rules();
+  return std::any_of(rules.begin(), rules.end(),
+                     [&](const GestureRule& r) { return name == r.name; });
+}
+
 /// The name of the first rule that matches `s` among `names` (every known gesture when
 /// empty), or "other".
 [[nodiscard]] inline std::string gesture_of(const FingerStates& s,

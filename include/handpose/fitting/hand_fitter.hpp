@@ -110,18 +110,24 @@ class HandFitter {
     coarse_.clear();
     for (const HandFitStart& s : starts_)
       coarse_.push_back(fit_gathered(s, nullptr, params().search_iterations, true));
-    // The lowest energies first; a stable order keeps the first of equals.
-    std::stable_sort(coarse_.begin(), coarse_.end(), [](const HandFit& a, const HandFit& b) {
-      return a.ok() && (!b.ok() || a.energy < b.energy);
+    // The lowest energies first; a stable order keeps the first of equals. The order is
+    // sorted, not the fits: stable_sort's buffer comes from plain new, which need not align
+    // a fit's Eigen members as AVX wants.
+    order_.resize(coarse_.size());
+    for (std::size_t k = 0; k < order_.size(); ++k)
+      order_[k] = k;
+    std::stable_sort(order_.begin(), order_.end(), [&](std::size_t i, std::size_t j) {
+      return coarse_[i].ok() && (!coarse_[j].ok() || coarse_[i].energy < coarse_[j].energy);
     });
     HandFit best;
     if (!coarse_.empty())
-      best.status = coarse_.front().status;
+      best.status = coarse_[order_.front()].status;
     const int more = params().iterations;
     for (std::size_t k = 0; k < std::min(params().search_keep, coarse_.size()); ++k) {
-      if (!coarse_[k].ok())
+      const HandFit& c = coarse_[order_[k]];
+      if (!c.ok())
         break;
-      HandFit f = fit_gathered(coarse_[k].start(), nullptr, more);
+      HandFit f = fit_gathered(c.start(), nullptr, more);
       if (!best.ok() || f.energy < best.energy)
         best = f;
     }
@@ -154,18 +160,21 @@ class HandFitter {
  private:
   /// The damped Gauss-Newton step from the accepted state's normal equations.
   /// With `rigid`, only the rotation, translation and scale move (the angles held).
-  [[nodiscard]] FitVector step(double damping, bool rigid) const {
-    Eigen::Matrix<double, fit_param_count, fit_param_count> A = H_accepted_;
+  [[nodiscard]] FitVector step(double damping, bool rigid) {
+    A_ = H_accepted_;
     FitVector g = g_accepted_;
     for (int k = 0; k < fit_param_count; ++k)
-      A(k, k) += damping * H_accepted_(k, k) + 1e-12;
+      A_(k, k) += damping * H_accepted_(k, k) + 1e-12;
     if (rigid) {
-      A.bottomRows<dof_count>().setZero();
-      A.rightCols<dof_count>().setZero();
-      A.bottomRightCorner<dof_count, dof_count>().setIdentity();
+      A_.bottomRows(dof_count).setZero();
+      A_.rightCols(dof_count).setZero();
+      A_.bottomRightCorner(dof_count, dof_count).setIdentity();
       g.tail<dof_count>().setZero();
     }
-    return A.ldlt().solve(-g);
+    // Dynamic-size, held: no allocation after the first step.
+    ldlt_.compute(A_);
+    rhs_ = -g;
+    return FitVector(ldlt_.solve(rhs_));
   }
 
   /// The state moved by `delta`: the rotation on the left, the scale and angles projected
@@ -256,8 +265,12 @@ class HandFitter {
   detail::FitEnergy e_;
   std::vector<HandFitStart> starts_;
   std::vector<HandFit> coarse_;
+  std::vector<std::size_t> order_;  // coarse_ by energy
   Eigen::Matrix<double, fit_param_count, fit_param_count> H_accepted_;
   FitVector g_accepted_;
+  Eigen::MatrixXd A_{fit_param_count, fit_param_count};  // step()'s damped system
+  Eigen::VectorXd rhs_{fit_param_count};
+  Eigen::LDLT<Eigen::MatrixXd> ldlt_{fit_param_count};
 };
 
 }  // namespace handpose

@@ -83,6 +83,10 @@ class HandPoseEstimator {
   /// The last frame's clusters, one label per index of background().remaining (a Track's
   /// `cluster` is one of these labels).
   [[nodiscard]] const Clustering& clusters() const noexcept { return clusters_; }
+  /// The camera image the next clouds come from (intrinsics and size), for the fitted hand:
+  /// its forearm is then asked to have data inside the image (FitStageParams::view).
+  /// @throws std::invalid_argument for an invalid view (FitView::validate)
+  void set_view(const std::optional<FitView>& view) { matcher_.set_view(view); }
   /// Forgets the tracks; the next frame searches afresh.
   void reset() { matcher_.reset(); }
 

@@ -58,6 +58,7 @@ struct FollowParams {
   Track t;
   t.role = role;
   t.template_name = c.template_name;
+  t.matched_template = c.template_name;
   t.T_camera_model = c.T_camera_model;
   t.rmse = c.rmse;
   t.score = c.score;
@@ -75,8 +76,14 @@ class Follower {
   Follower(const FollowParams& follow, const LabelParams& label, const RecheckParams& recheck,
            FrameClusters& clusters, const Searcher& search, const LossTest& loss, double stamp_s,
            std::vector<double>& scratch)
-      : p_(follow), label_(label), recheck_(recheck), clusters_(clusters), search_(search),
-        loss_(loss), stamp_s_(stamp_s), scores_(scratch) {}
+      : p_(follow),
+        label_(label),
+        recheck_(recheck),
+        clusters_(clusters),
+        search_(search),
+        loss_(loss),
+        stamp_s_(stamp_s),
+        scores_(scratch) {}
 
   /// [s] the frame's time stamp
   [[nodiscard]] double stamp_s() const noexcept { return stamp_s_; }
@@ -231,7 +238,7 @@ struct MatchFrame {
   const Searcher& search;
   const LossTest& loss;
   Follower& follower;
-  bool predict;   ///< FollowParams::predict
+  bool predict;    ///< FollowParams::predict
   double stamp_s;  ///< [s] the frame's time stamp
 };
 

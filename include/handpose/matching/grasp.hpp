@@ -51,8 +51,7 @@ struct GraspParams {
   /// @throws std::invalid_argument naming the field out of its domain
   void validate() const {
     if (max_clusters < 1 || interaction_retry < 0)
-      throw std::invalid_argument(
-          "GraspParams: max_clusters must be >= 1, interaction_retry >= 0");
+      throw std::invalid_argument("GraspParams: max_clusters must be >= 1, interaction_retry >= 0");
     if (!(held_slide > 0.0))
       throw std::invalid_argument("GraspParams: held_slide must be > 0");
   }
@@ -70,8 +69,11 @@ class GraspTracker {
   /// in its whole score (the tracking ICP's correspondence bound).
   GraspTracker(GraspParams params, double missing_distance, std::vector<std::size_t> approach,
                std::vector<std::size_t> objects, std::vector<std::size_t> interactions)
-      : p_(params), missing_distance_(missing_distance), approach_(std::move(approach)),
-        objects_(std::move(objects)), interactions_(std::move(interactions)) {}
+      : p_(params),
+        missing_distance_(missing_distance),
+        approach_(std::move(approach)),
+        objects_(std::move(objects)),
+        interactions_(std::move(interactions)) {}
 
   void reset() {
     hand_ = {};
@@ -193,8 +195,8 @@ class GraspTracker {
     for (std::size_t k = 0; k < f.clusters.size() && k < p_.max_clusters; ++k) {
       const CandidateSet cs = f.search.search_all(objects_, static_cast<int>(k));
       for (std::size_t i = 0; i < cs.fits.size(); ++i) {
-        const double whole = scorer.whole_score(objects_[i], f.clusters[k], cs.fits[i],
-                                                missing_distance_);
+        const double whole =
+            scorer.whole_score(objects_[i], f.clusters[k], cs.fits[i], missing_distance_);
         if (whole < best_score) {
           best_score = whole;
           best = cs;
@@ -277,10 +279,11 @@ class GraspTracker {
     const Track* h = out.track("hand");
     if (h == nullptr)
       return;
-    const Template& t = f.set.at(h->template_name);
+    const Template& t = f.set.at(h->matched_template);
     Track o;
     o.role = "object";
     o.template_name = t.object;
+    o.matched_template = t.object;
     o.T_camera_model = h->T_camera_model * t.T_model_object;
     o.rmse = h->rmse;
     o.score = h->score;

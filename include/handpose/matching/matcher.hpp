@@ -3,6 +3,7 @@
 #pragma once
 // PoseMatcher: the paper's matching strategy as a facade over the parts of matching/.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <span>
@@ -17,6 +18,7 @@
 #include <handpose/matching/clusters.hpp>
 #include <handpose/matching/follow.hpp>
 #include <handpose/matching/grasp.hpp>
+#include <handpose/matching/hand_fit.hpp>
 #include <handpose/matching/label_hysteresis.hpp>
 #include <handpose/matching/params.hpp>
 #include <handpose/matching/result.hpp>
@@ -49,21 +51,28 @@ class PoseMatcher {
       : set_(std::move(templates)),
         p_((params.validate(), std::move(params))),
         grasping_(p_.mode == MatchMode::grasping ||
-                  (p_.mode == MatchMode::automatic &&
-                   !set_.of_kind(TemplateKind::object).empty())),
+                  (p_.mode == MatchMode::automatic && !set_.of_kind(TemplateKind::object).empty())),
         scorer_(set_, p_.scoring),
         clusters_(p_.clusters),
         follow_(follow_params(p_, grasping_)),
         recheck_(recheck_params(p_, grasping_)),
-        tracker_(make_tracker()) {}
+        tracker_(make_tracker()),
+        fit_(p_.fit, gesture_names(), p_.num_threads),
+        report_fitted_(report_fitted()) {}
 
   [[nodiscard]] const TemplateSet& templates() const noexcept { return set_; }
   [[nodiscard]] const MatcherParams& params() const noexcept { return p_; }
   [[nodiscard]] bool grasping() const noexcept { return grasping_; }
 
+  /// The camera image the next clouds come from, for the fitted hand
+  /// (FitStageParams::view); nullopt: none known.
+  /// @throws std::invalid_argument for an invalid view (FitView::validate)
+  void set_view(const std::optional<FitView>& view) { fit_.set_view(view); }
+
   /// Forgets every track: the next frame searches afresh.
   void reset() {
     std::visit([](auto& t) { t.reset(); }, tracker_);
+    fit_.reset();
     frame_ = 0;
   }
 
@@ -90,6 +99,7 @@ class PoseMatcher {
     Follower follower(follow_, p_.label, recheck_, clusters_, search, loss, stamp_s, scores_);
     MatchFrame frame{set_, clusters_, search, loss, follower, follow_.predict, stamp_s};
     std::visit([&](auto& t) { t.update(frame, out); }, tracker_);
+    fit_hand(cloud, indices, c, out);
     ++frame_;
   }
 
@@ -125,6 +135,40 @@ class PoseMatcher {
     RecheckParams r = p.recheck;
     r.enabled = r.enabled && !grasping;
     return r;
+  }
+
+  // The hand track fitted (FitStageParams), except while it holds the object: the hand's
+  // cluster is then the object's too. A grasp's hand keeps its template's name.
+  template <point_cloud Cloud>
+  void fit_hand(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c,
+                FrameResult& out) {
+    if (!p_.fit.enabled)
+      return;
+    if (out.state == TrackState::interaction) {
+      fit_.reset();
+      return;
+    }
+    fit_.update(cloud, indices, c, clusters_, out, out.state == TrackState::searching,
+                report_fitted_);
+  }
+
+  // Whether the fitted gesture names the hand track: for gestures (Algorithm 2), when asked,
+  // and when the finger states can name every gesture matched (gesture_rules(); a set with
+  // poses they cannot tell apart, such as the approach poses, keeps the templates' names).
+  [[nodiscard]] bool report_fitted() const {
+    if (grasping_ || p_.fit.label != LabelSource::fitted)
+      return false;
+    const auto names = gesture_names();
+    return std::all_of(names.begin(), names.end(),
+                       [](const std::string& n) { return has_gesture_rule(n); });
+  }
+
+  // The names of the gesture templates matched (MatcherParams::gestures, or all).
+  [[nodiscard]] std::vector<std::string> gesture_names() const {
+    std::vector<std::string> out;
+    for (const std::size_t i : pick(p_.gestures, TemplateKind::gesture))
+      out.push_back(set_.templates[i].name);
+    return out;
   }
 
   // The template indices of `names` (all of `kind` when empty).
@@ -172,10 +216,12 @@ class PoseMatcher {
   bool grasping_ = false;
   TemplateScorer scorer_;
   FrameClusters clusters_;
-  FollowParams follow_;     // p_.follow, as the algorithm runs it
-  RecheckParams recheck_;   // p_.recheck, as the algorithm runs it
+  FollowParams follow_;    // p_.follow, as the algorithm runs it
+  RecheckParams recheck_;  // p_.recheck, as the algorithm runs it
   Tracker tracker_;
-  std::vector<double> scores_;   // the label hysteresis' buffer
+  HandFitStage fit_;
+  bool report_fitted_ = false;  // report_fitted()
+  std::vector<double> scores_;  // the label hysteresis' buffer
   IcpWorkspace icp_workspace_;  // the tracking ICP's
   int frame_ = 0;
 };

@@ -11,6 +11,7 @@
 #include <handpose/matching/clusters.hpp>
 #include <handpose/matching/follow.hpp>
 #include <handpose/matching/grasp.hpp>
+#include <handpose/matching/hand_fit.hpp>
 #include <handpose/matching/label_hysteresis.hpp>
 #include <handpose/matching/scorer.hpp>
 #include <handpose/matching/search.hpp>
@@ -44,6 +45,7 @@ struct MatcherParams {
   RecheckParams recheck{};   ///< a gesture track that fits worse than it did (recheck)
   LabelParams label{};       ///< hysteresis on the gesture label (LabelHysteresis)
   GraspParams grasp{};       ///< Algorithm 3's own (GraspTracker)
+  FitStageParams fit{};      ///< the fitted hand on the hand track (HandFitStage)
 
   /// @throws std::invalid_argument naming the group and the field out of its domain
   void validate() const {
@@ -57,6 +59,7 @@ struct MatcherParams {
     recheck.validate();
     label.validate();
     grasp.validate();
+    fit.validate();
   }
 };
 

@@ -5,11 +5,14 @@
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include <Eigen/Geometry>
+#include <handpose/fitting/finger_states.hpp>
+#include <handpose/fitting/hand_fitter.hpp>
 
 namespace handpose {
 
@@ -50,16 +53,32 @@ struct Candidate {
   Eigen::Isometry3d T_camera_model = Eigen::Isometry3d::Identity();
 };
 
+/// The hand track's fitted hand (HandFitStage).
+struct FittedHand {
+  /// The fit: joint angles, the rigid pose and scale, handedness, residuals, and the 21
+  /// keypoints [m] in the camera frame.
+  HandFit fit;
+  FingerStates fingers;  ///< what each finger does in the fitted pose
+  /// The gesture the finger states read as among the matcher's gestures, after the
+  /// hysteresis (FitStageParams::label_frames); "other" when none fits.
+  std::string gesture;
+};
+
 /// A tracked thing: the hand, or the object.
 struct Track {
-  std::string role;           ///< "hand" or "object"
-  std::string template_name;  ///< the chosen template
+  std::string role;  ///< "hand" or "object"
+  /// What names it: by default (LabelSource::fitted) a gesture track's fitted gesture where
+  /// the fit succeeded and the finger states can name every gesture matched, else the chosen
+  /// template (matched_template).
+  std::string template_name;
+  std::string matched_template;  ///< the chosen template, whichever label is reported
   Eigen::Isometry3d T_camera_model = Eigen::Isometry3d::Identity();
   double rmse = std::numeric_limits<double>::infinity();   ///< [m] the chosen template's
   double score = std::numeric_limits<double>::infinity();  ///< [m] the chosen template's
   double fitness = 0.0;                                    ///< the chosen template's
-  std::vector<Candidate> candidates;  ///< every template tried this frame
-  int cluster = -1;                   ///< the cluster (Clustering id) it was matched to
+  std::vector<Candidate> candidates;                       ///< every template tried this frame
+  int cluster = -1;                ///< the cluster (Clustering id) it was matched to
+  std::optional<FittedHand> hand;  ///< the fitted hand (the hand track, when fitted)
 };
 
 /// Per-stage times of a frame [ms], by EstimatorParams::clock (0 without one).

@@ -1,0 +1,190 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The fitted hand inside matching (HandFitStage): on the hand track, frame after frame.
+#include <algorithm>
+#include <numbers>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <handpose/matching.hpp>
+#include <handpose/synth.hpp>
+#include <support/catch.hpp>
+
+using namespace handpose;
+namespace hs = handpose::synth;
+
+namespace {
+
+TemplateSet paper_set() {
+  static const TemplateSet all = hs::make_templates();
+  TemplateSet s;
+  for (const char* n : {"palm", "gun", "fist"})
+    s.add(all.at(n));
+  return s;
+}
+
+EstimatorParams gesture_params() {
+  EstimatorParams p;
+  p.matcher.mode = MatchMode::gestures;
+  p.matcher.seed = 3;
+  return p;
+}
+
+// The mean distance [m] of the fit's 21 keypoints from the truth's.
+double keypoint_error(const FittedHand& h, const HandJoints& truth) {
+  const auto want = truth.keypoints();
+  double sum = 0.0;
+  for (std::size_t k = 0; k < want.size(); ++k)
+    sum += (h.fit.keypoints[k] - want[k]).norm();
+  return sum / static_cast<double>(want.size());
+}
+
+// Frames of a hand of `model` in `pose` before a wall at 1.8 m, drifting 2 mm a frame, with
+// their truth.
+struct Frames {
+  std::vector<std::vector<Eigen::Vector3f>> clouds;
+  std::vector<HandJoints> truth;
+};
+Frames drifting_hand(const HandModel& model, const char* pose, int n) {
+  Frames out;
+  for (int i = 0; i < n; ++i) {
+    hs::SceneSpec spec;
+    spec.pose = HandPose::named(pose);
+    spec.T_camera_hand = Eigen::Translation3d(0.002 * i, 0.0, 1.8) *
+                         Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX());
+    spec.T_camera_hand = spec.T_camera_hand * Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY());
+    out.clouds.push_back(hs::DepthCamera{}
+                             .render(hs::make_scene(spec, model), static_cast<std::uint64_t>(i + 1))
+                             .points);
+    out.truth.push_back(model.joints(spec.pose).transformed(spec.T_camera_hand));
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("the hand track carries its fitted hand: keypoints, the gesture as its label",
+          "[matching][fit]") {
+  HandPoseEstimator est(paper_set(), gesture_params());
+  const auto seq = hs::make_sequence("static", {.seed = 4});
+  for (const int i : {0, 1, 2, 3, 60, 61, 62, 63, 64, 120, 121, 122, 123, 124}) {
+    const auto& r = est.process(seq.render(static_cast<std::size_t>(i)).points);
+    const auto& truth = seq.frames[static_cast<std::size_t>(i)].truth;
+    const Track* h = r.track("hand");
+    REQUIRE(h != nullptr);
+    REQUIRE(h->hand.has_value());
+    CHECK(h->hand->fit.ok());
+    CHECK(h->template_name == h->hand->gesture);  // LabelSource::fitted, the default
+    CHECK(std::any_of(h->candidates.begin(), h->candidates.end(),
+                      [&](const Candidate& c) { return c.template_name == h->matched_template; }));
+    CHECK(h->hand->fit.handedness == Handedness::right);
+    CHECK(std::abs(h->hand->fit.scale - 1.0) < 0.05);
+    CHECK(keypoint_error(*h->hand, truth.joints) < 0.012);
+    // Within the frames of hysteresis after each change (60 and 120), the truth.
+    if (i != 60 && i != 120)
+      CHECK(h->hand->gesture == truth.gesture);
+  }
+}
+
+TEST_CASE("a smaller left hand: its handedness found, its scale settling and changing slowly",
+          "[matching][fit]") {
+  HandDimensions dims;
+  dims.scale = 0.88;
+  const HandModel left(dims, JointLimits::standard(), Handedness::left);
+  // A gun: a flat palm's mirror image is nearly the other hand turned over.
+  const Frames f = drifting_hand(left, "gun", 12);
+  HandPoseEstimator est(paper_set(), gesture_params());
+  double last_scale = 0.0;
+  int left_frames = 0;
+  for (std::size_t i = 0; i < f.clouds.size(); ++i) {
+    const Track* h = est.process(f.clouds[i]).track("hand");
+    REQUIRE(h != nullptr);
+    REQUIRE(h->hand.has_value());
+    left_frames += h->hand->fit.handedness == Handedness::left ? 1 : 0;
+    CHECK(h->template_name == "gun");
+    CHECK(keypoint_error(*h->hand, f.truth[i]) < 0.012);
+    const double s = h->hand->fit.scale;
+    CHECK(std::abs(s - 0.88) < 0.06);
+    if (i > 0)
+      CHECK(std::abs(s - last_scale) < 0.02);
+    last_scale = s;
+  }
+  CHECK(left_frames == static_cast<int>(f.clouds.size()));
+}
+
+TEST_CASE("which label a track reports: the fitted gesture, the template's, or no fit",
+          "[matching][fit]") {
+  const auto seq = hs::make_sequence("static", {.seed = 4});
+  const auto frame = seq.render(62).points;  // a gun
+  EstimatorParams p = gesture_params();
+  p.matcher.fit.label = LabelSource::template_;
+  {
+    HandPoseEstimator est(paper_set(), p);
+    const Track* h = est.process(frame).track("hand");
+    REQUIRE(h != nullptr);
+    CHECK(h->template_name == h->matched_template);
+    REQUIRE(h->hand.has_value());
+    CHECK(h->hand->gesture == "gun");
+  }
+  p.matcher.fit.enabled = false;
+  {
+    HandPoseEstimator est(paper_set(), p);
+    const Track* h = est.process(frame).track("hand");
+    REQUIRE(h != nullptr);
+    CHECK(!h->hand.has_value());
+    CHECK(h->template_name == h->matched_template);
+  }
+  // A set with a pose finger states cannot name (approach_1 reads as a palm) keeps the
+  // templates' names, and the fitted reading beside them.
+  static const TemplateSet all = hs::make_templates();
+  TemplateSet with_approach = paper_set();
+  with_approach.add(all.at("approach_1"));
+  HandPoseEstimator est(with_approach, gesture_params());
+  const Track* h = est.process(frame).track("hand");
+  REQUIRE(h != nullptr);
+  CHECK(h->template_name == h->matched_template);
+  REQUIRE(h->hand.has_value());
+  CHECK(h->hand->gesture == "gun");
+}
+
+TEST_CASE("the fit's parameters are validated with the matcher's, naming the field",
+          "[matching][fit]") {
+  const auto bad = [](auto&& change) {
+    EstimatorParams p;
+    change(p.matcher.fit);
+    return HandPoseEstimator(paper_set(), p);
+  };
+  CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.refit_ratio = 0.5; }),
+                    Contains("FitStageParams: refit_ratio"));
+  CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.level_rate = 0.0; }),
+                    Contains("FitStageParams: level_rate"));
+  CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.label_frames = 0; }),
+                    Contains("FitStageParams: label_frames"));
+  CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.fit.huber = -1.0; }),
+                    Contains("HandFitParams: huber"));
+  CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.view = FitView{}; }), Contains("FitView"));
+}
+
+TEST_CASE("the fitted hand is the same for every thread count", "[matching][fit][threads]") {
+  const auto seq = hs::make_sequence("static", {.seed = 9, .frames = 4});
+  const auto run = [&](int threads) {
+    EstimatorParams p = gesture_params();
+    p.matcher.num_threads = threads;
+    HandPoseEstimator est(paper_set(), p);
+    std::vector<FittedHand> out;
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      const Track* h = est.process(seq.render(i).points).track("hand");
+      REQUIRE(h != nullptr);
+      REQUIRE(h->hand.has_value());
+      out.push_back(*h->hand);
+    }
+    return out;
+  };
+  const auto a = run(1), b = run(2);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    CHECK(a[i].gesture == b[i].gesture);
+    CHECK(a[i].fit.energy == b[i].fit.energy);
+    CHECK(a[i].fit.pose.angles == b[i].fit.pose.angles);
+    CHECK(a[i].fit.keypoints == b[i].fit.keypoints);
+  }
+}
