@@ -9,9 +9,11 @@
 #include <handpose/matching.hpp>
 #include <handpose/synth.hpp>
 #include <support/catch.hpp>
+#include <support/matching.hpp>
 
 using namespace handpose;
 namespace hs = handpose::synth;
+using handpose::test::gesture_params;
 
 namespace {
 
@@ -21,13 +23,6 @@ TemplateSet paper_set() {
   for (const char* n : {"palm", "gun", "fist"})
     s.add(all.at(n));
   return s;
-}
-
-EstimatorParams gesture_params() {
-  EstimatorParams p;
-  p.matcher.mode = MatchMode::gestures;
-  p.matcher.seed = 3;
-  return p;
 }
 
 // The mean distance [m] of the fit's 21 keypoints from the truth's.

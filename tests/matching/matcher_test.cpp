@@ -8,9 +8,11 @@
 #include <handpose/matching.hpp>
 #include <handpose/synth.hpp>
 #include <support/catch.hpp>
+#include <support/matching.hpp>
 
 using namespace handpose;
 namespace hs = handpose::synth;
+using handpose::test::gesture_params;
 
 namespace {
 
@@ -25,13 +27,6 @@ TemplateSet only(const std::vector<std::string>& names) {
   for (const auto& n : names)
     s.add(all_templates().at(n));
   return s;
-}
-
-EstimatorParams gesture_params() {
-  EstimatorParams p;
-  p.matcher.mode = MatchMode::gestures;
-  p.matcher.seed = 3;
-  return p;
 }
 
 // A frame of the hand in `pose` at T (wall behind), rendered with the Kinect model.
