@@ -160,21 +160,18 @@ class HandFitter {
  private:
   /// The damped Gauss-Newton step from the accepted state's normal equations.
   /// With `rigid`, only the rotation, translation and scale move (the angles held).
-  [[nodiscard]] FitVector step(double damping, bool rigid) {
-    A_ = H_accepted_;
+  [[nodiscard]] FitVector step(double damping, bool rigid) const {
+    Eigen::Matrix<double, fit_param_count, fit_param_count> A = H_accepted_;
     FitVector g = g_accepted_;
     for (int k = 0; k < fit_param_count; ++k)
-      A_(k, k) += damping * H_accepted_(k, k) + 1e-12;
+      A(k, k) += damping * H_accepted_(k, k) + 1e-12;
     if (rigid) {
-      A_.bottomRows(dof_count).setZero();
-      A_.rightCols(dof_count).setZero();
-      A_.bottomRightCorner(dof_count, dof_count).setIdentity();
+      A.bottomRows<dof_count>().setZero();
+      A.rightCols<dof_count>().setZero();
+      A.bottomRightCorner<dof_count, dof_count>().setIdentity();
       g.tail<dof_count>().setZero();
     }
-    // Dynamic-size, held: no allocation after the first step.
-    ldlt_.compute(A_);
-    rhs_ = -g;
-    return FitVector(ldlt_.solve(rhs_));
+    return A.ldlt().solve(-g);
   }
 
   /// The state moved by `delta`: the rotation on the left, the scale and angles projected
@@ -268,9 +265,6 @@ class HandFitter {
   std::vector<std::size_t> order_;  // coarse_ by energy
   Eigen::Matrix<double, fit_param_count, fit_param_count> H_accepted_;
   FitVector g_accepted_;
-  Eigen::MatrixXd A_{fit_param_count, fit_param_count};  // step()'s damped system
-  Eigen::VectorXd rhs_{fit_param_count};
-  Eigen::LDLT<Eigen::MatrixXd> ldlt_{fit_param_count};
 };
 
 }  // namespace handpose
