@@ -50,10 +50,17 @@ if(HANDPOSE_BUILD_TESTS)
   # fitted hand's gesture with the paper's set and with pointing, and the templates' alone.
   add_test(NAME evaluate_real_asl_dev
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
-                   --min-right 47 --json ${CMAKE_CURRENT_BINARY_DIR}/evaluate_real_asl_dev.json)
+                   --min-right 47 --require-hand
+                   --json ${CMAKE_CURRENT_BINARY_DIR}/evaluate_real_asl_dev.json)
   add_test(NAME evaluate_real_asl_dev_pointing
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
-                   --gestures palm,fist,gun,pointing --min-right 59)
+                   --gestures palm,fist,gun,pointing --min-right 59 --require-hand)
+  add_test(NAME evaluate_real_asl_dev_smaller_hand
+           COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
+                   --scale 0.9 --min-right 44 --require-hand)
+  add_test(NAME evaluate_real_asl_dev_larger_hand
+           COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
+                   --scale 1.1 --min-right 46 --require-hand)
   add_test(NAME evaluate_real_asl_dev_templates
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
                    --by template --min-right 34)

@@ -7,7 +7,7 @@
 //
 //   evaluate_real MANIFEST.tsv [--gestures palm,gun,fist] [--scale S] [--seed N] [--threads N]
 //                 [--json FILE] [--min-right N] [--by fit|template] [--hands right|left|both]
-//                 [--log]
+//                 [--require-hand] [--log]
 //
 // The gesture is the hand track's label: the fitted hand's (--by fit, the default; the
 // estimator fits each hand of --hands and keeps the one that explains the points better), whose
@@ -17,7 +17,8 @@
 // the gestures (the paper's set has no pointing). Frames
 // labelled `other` are not scored: the table says what came back for them. --scale S multiplies
 // the depth scale and the max depth (a hand S times as large, as far away). --min-right N exits
-// with 1 when fewer than N frames are right.
+// with 1 when fewer than N frames are right; --require-hand, when a frame (of any label: every
+// frame holds a hand) reports no hand track.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -49,6 +50,7 @@ struct Options {
   int threads = 2;
   std::string json;
   long min_right = -1;
+  bool require_hand = false;
   bool log = false;
   bool by_template = false;    ///< judge the template's label, not the fitted hand's gesture
   std::string hands = "both";  ///< the hands fitted: right, left or both
@@ -92,6 +94,8 @@ Options parse(int argc, char** argv) {
         fail("--threads must be >= 0");
     } else if (a == "--json") {
       o.json = value();
+    } else if (a == "--require-hand") {
+      o.require_hand = true;
     } else if (a == "--min-right") {
       o.min_right = static_cast<long>(number(a, value()));
     } else if (a == "--log") {
@@ -108,7 +112,7 @@ Options parse(int argc, char** argv) {
     } else if (a == "--help" || a == "-h") {
       std::printf(
           "usage: evaluate_real MANIFEST.tsv [--gestures a,b,...] [--scale S] [--seed N]"
-          " [--threads N] [--json FILE] [--min-right N] [--by fit|template]"
+          " [--threads N] [--json FILE] [--min-right N] [--require-hand] [--by fit|template]"
           " [--hands right|left|both] [--log]\n");
       std::exit(0);
     } else if (!a.empty() && a[0] == '-') {
@@ -292,6 +296,12 @@ int main(int argc, char** argv) {
     js << "\n]}\n";
     if (!js)
       fail(o.json + ": cannot write", 1);
+  }
+  const auto handless = std::count_if(outcomes.begin(), outcomes.end(),
+                                      [](const Outcome& u) { return u.predicted == "none"; });
+  if (o.require_hand && handless > 0) {
+    std::fprintf(stderr, "evaluate_real: %ld frames report no hand\n", static_cast<long>(handless));
+    return 1;
   }
   if (o.min_right >= 0 && right < o.min_right) {
     std::fprintf(stderr, "evaluate_real: %d frames right, fewer than the floor of %ld\n", right,

@@ -6,10 +6,13 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "png.hpp"
@@ -76,6 +79,52 @@ inline DepthCloud depth_to_cloud(const Image& img, const DepthParams& p,
     }
   }
   return out;
+}
+
+/// The pinhole intrinsics of an organised cloud (width x height points, row-major, camera
+/// frame), recovered from where its points lie: u = fx x / z + cx and v = fy y / z + cy fitted
+/// by least squares over the finite points. None when fewer than 100 points are finite or the
+/// points are no pinhole image (an RMS reprojection error above `max_rms_px`).
+inline std::optional<Intrinsics> organised_intrinsics(std::span<const Eigen::Vector3f> points,
+                                                      std::size_t width, std::size_t height,
+                                                      double max_rms_px = 0.5) {
+  if (width < 2 || height < 2 || points.size() != width * height)
+    return std::nullopt;
+  // Normal equations of [a 1] (f c)^T = pixel, per axis.
+  Eigen::Matrix2d A[2] = {Eigen::Matrix2d::Zero(), Eigen::Matrix2d::Zero()};
+  Eigen::Vector2d b[2] = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  std::size_t n = 0;
+  const auto each = [&](auto&& take) {
+    for (std::size_t v = 0; v < height; ++v) {
+      for (std::size_t u = 0; u < width; ++u) {
+        const Eigen::Vector3f& p = points[v * width + u];
+        if (p.allFinite() && p.z() > 0.0f)
+          take(static_cast<double>(u), static_cast<double>(v), Eigen::Vector3d(p.cast<double>()));
+      }
+    }
+  };
+  each([&](double u, double v, const Eigen::Vector3d& p) {
+    const double px[2] = {u, v}, a[2] = {p.x() / p.z(), p.y() / p.z()};
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Vector2d row(a[k], 1.0);
+      A[k] += row * row.transpose();
+      b[k] += row * px[k];
+    }
+    ++n;
+  });
+  if (n < 100)
+    return std::nullopt;
+  const Eigen::Vector2d x = A[0].ldlt().solve(b[0]), y = A[1].ldlt().solve(b[1]);
+  if (!x.allFinite() || !y.allFinite() || !(x(0) > 0.0) || !(y(0) > 0.0))
+    return std::nullopt;
+  double sum = 0.0;
+  each([&](double u, double v, const Eigen::Vector3d& p) {
+    const double du = x(0) * p.x() / p.z() + x(1) - u, dv = y(0) * p.y() / p.z() + y(1) - v;
+    sum += du * du + dv * dv;
+  });
+  if (!(std::sqrt(sum / static_cast<double>(n)) <= max_rms_px))
+    return std::nullopt;
+  return Intrinsics{x(0), y(0), x(1), y(1)};
 }
 
 }  // namespace handpose::io

@@ -80,7 +80,9 @@ inline std::string json_fitted_hand(const handpose::FittedHand& h) {
   return s + "], \"fit\": {\"data_rms\": " + json_number(r.data_rms) +
          ", \"model_rms\": " + json_number(r.model_rms) +
          ", \"inlier_share\": " + json_number(r.inlier_share) +
-         ", \"coverage\": " + json_number(r.coverage) + ", \"energy\": " + json_number(f.energy) +
+         ", \"coverage\": " + json_number(r.coverage) +
+         ", \"arm_coverage\": " + json_number(r.arm_coverage) +
+         ", \"energy\": " + json_number(f.energy) +
          ", \"iterations\": " + std::to_string(f.iterations) + "}";
 }
 

@@ -116,7 +116,14 @@ class FileSource : public Source {
       if (kind_ == "ply") {
         in.points = io::read_ply(f);
       } else if (kind_ == "pcd") {
-        in.points = io::read_pcd(f).points;
+        io::Pcd pcd = io::read_pcd(f);
+        // An organised PCD is an image: its intrinsics come from where its points lie.
+        if (const auto k = io::organised_intrinsics(pcd.points, pcd.width, pcd.height)) {
+          k_ = *k;
+          in.width = static_cast<int>(pcd.width);
+          in.height = static_cast<int>(pcd.height);
+        }
+        in.points = std::move(pcd.points);
       } else {
         auto cloud = io::depth_to_cloud(io::read_png(f), depth_, f);
         in.points = std::move(cloud.points);
@@ -131,12 +138,16 @@ class FileSource : public Source {
   [[nodiscard]] std::string describe() const override {
     return std::to_string(files_.size()) + " " + kind_ + " file(s)";
   }
-  [[nodiscard]] io::Intrinsics intrinsics() const override { return depth_.intrinsics; }
+  /// The depth images' intrinsics, or the last organised PCD's recovered ones.
+  [[nodiscard]] io::Intrinsics intrinsics() const override {
+    return kind_ == "pcd" ? k_ : depth_.intrinsics;
+  }
   [[nodiscard]] long size() const override { return static_cast<long>(files_.size()); }
 
  private:
   std::string kind_;
   io::DepthParams depth_;
+  io::Intrinsics k_;
   std::vector<std::string> files_;
   std::size_t i_ = 0;
 };

@@ -2,6 +2,7 @@
 // The examples' readers (examples/io/): PNG, depth images, PLY and PCD, on real files and on
 // broken ones.
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -311,6 +312,52 @@ TEST_CASE("PCD: PCL's Kinect frame keeps its 640 x 480 layout", "[io][real]") {
   const auto milk = io::read_pcd(ht::real_data("pcl_test/milk.pcd"));
   CHECK(milk.height == 1);
   CHECK(milk.width == milk.points.size());
+}
+
+TEST_CASE("organised_intrinsics: a depth image's pinhole back from its cloud", "[io]") {
+  // A synthetic image through depth_to_cloud, with holes: the intrinsics come back.
+  io::Image img;
+  img.width = 64;
+  img.height = 48;
+  img.channels = 1;
+  img.bit_depth = 16;
+  img.samples.assign(64 * 48, 0);
+  for (int v = 0; v < 48; ++v) {
+    for (int u = 0; u < 64; ++u)
+      img.samples[static_cast<std::size_t>(v * 64 + u)] =
+          (u + v) % 7 == 0 ? 0 : static_cast<std::uint16_t>(800 + 3 * u + 2 * v);
+  }
+  io::DepthParams dp;
+  dp.intrinsics = {61.5, 58.25, 31.0, 24.5};
+  const auto cloud = io::depth_to_cloud(img, dp);
+  const auto k = io::organised_intrinsics(cloud.points, 64, 48);
+  REQUIRE(k.has_value());
+  CHECK(k->fx == Approx(61.5).epsilon(1e-4));
+  CHECK(k->fy == Approx(58.25).epsilon(1e-4));
+  CHECK(k->cx == Approx(31.0).margin(1e-3));
+  CHECK(k->cy == Approx(24.5).margin(1e-3));
+  // Not an image: the wrong size, too few points, or points no pinhole put there.
+  CHECK_FALSE(io::organised_intrinsics(cloud.points, 64, 47).has_value());
+  std::vector<Eigen::Vector3f> few(64 * 48, Eigen::Vector3f::Constant(std::nanf("")));
+  for (int i = 0; i < 50; ++i)
+    few[static_cast<std::size_t>(i)] = cloud.points[static_cast<std::size_t>(i + 64)];
+  CHECK_FALSE(io::organised_intrinsics(few, 64, 48).has_value());
+  auto shuffled = cloud.points;
+  std::reverse(shuffled.begin(), shuffled.begin() + 64 * 24);
+  CHECK_FALSE(io::organised_intrinsics(shuffled, 64, 48).has_value());
+}
+
+TEST_CASE("organised_intrinsics: PCL's grabber frames are fx = fy = 525, cx = 320, cy = 240",
+          "[io][real]") {
+  // SOURCES.md: the frames' own xml gives these intrinsics.
+  const auto pcd = io::read_pcd(
+      ht::real_data("pcl_test/grabber_sequences/pcd/frame_20121214T142255.814212.pcd"));
+  const auto k = io::organised_intrinsics(pcd.points, pcd.width, pcd.height);
+  REQUIRE(k.has_value());
+  CHECK(k->fx == Approx(525.0).epsilon(0.01));
+  CHECK(k->fy == Approx(525.0).epsilon(0.01));
+  CHECK(k->cx == Approx(320.0).margin(2.0));
+  CHECK(k->cy == Approx(240.0).margin(2.0));
 }
 
 TEST_CASE("manifest: the ASL development set's frames, labels and depth settings", "[io][real]") {

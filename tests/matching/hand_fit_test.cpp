@@ -155,6 +155,12 @@ TEST_CASE("the fit's parameters are validated with the matcher's, naming the fie
                     Contains("FitStageParams: level_rate"));
   CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.label_frames = 0; }),
                     Contains("FitStageParams: label_frames"));
+  CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.min_inlier_share = 1.5; }),
+                    Contains("FitStageParams: min_inlier_share"));
+  CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.min_inlier_share = std::nan(""); }),
+                    Contains("FitStageParams: min_inlier_share"));
+  CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.retry_frames = -1; }),
+                    Contains("FitStageParams: retry_frames"));
   CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.fit.huber = -1.0; }),
                     Contains("HandFitParams: huber"));
   CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.view = FitView{}; }), Contains("FitView"));

@@ -249,11 +249,19 @@ TEST_CASE("a new search starts on the nearest large cluster, or on the largest w
   CHECK(translation_error(*h, spec.T_camera_hand) < 0.02);
   CHECK(h->matched_template == "palm");
 
+  // On the largest, the square: the templates match it, but the fitted hand explains too few
+  // of its points (FitStageParams::min_inlier_share), so no hand is reported.
   p.matcher.clusters.hand_share = 1.0;
   HandPoseEstimator largest(only({"palm", "fist"}), p);
-  const Track* b = largest.process(frame).track("hand");
+  const auto& r = largest.process(frame);
+  CHECK(r.track("hand") == nullptr);
+  CHECK(r.state == TrackState::empty);
+  p.matcher.fit.enabled = false;
+  HandPoseEstimator templates_only(only({"palm", "fist"}), p);
+  const Track* b = templates_only.process(frame).track("hand");
   REQUIRE(b != nullptr);
   CHECK(b->T_camera_model.translation().z() > 1.2);
+  p.matcher.fit.enabled = true;
 
   p.matcher.clusters.hand_share = 0.0;
   CHECK_THROWS_AS(HandPoseEstimator(only({"palm"}), p), std::invalid_argument);

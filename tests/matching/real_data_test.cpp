@@ -1,13 +1,18 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The whole pipeline on real sensor frames (../shared/data/real, see SOURCES.md), with the
 // built-in synthetic templates.
+#include <algorithm>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <handpose/matching.hpp>
 #include <handpose/synth.hpp>
+#include <common/manifest.hpp>
 #include <io/depth.hpp>
 #include <support/catch.hpp>
 #include <support/data.hpp>
+#include <support/pcd.hpp>
 
 namespace io = handpose::io;
 namespace ht = handpose::test;
@@ -74,7 +79,8 @@ int sr305_palms(double crop_extent, bool geodesic, bool fitted = true) {
     ep.matcher.clusters.crop_geodesic = geodesic;
     handpose::HandPoseEstimator est(paper_gestures(), ep);
     const handpose::Track* hand = est.process(cloud.points).track("hand");
-    REQUIRE(hand != nullptr);
+    if (hand == nullptr)
+      continue;  // the fit found no hand there (FitStageParams::min_inlier_share)
     palms += (fitted ? hand->template_name : hand->matched_template) == "palm" ? 1 : 0;
   }
   return palms;
@@ -104,4 +110,93 @@ TEST_CASE("the SR305 open-palm frames: as one cluster or on the nearest front al
   // the body and the arm).
   CHECK(sr305_palms(0.45, false, false) <= 6);
   CHECK(sr305_palms(0.0, true, false) <= 5);
+}
+
+namespace {
+
+// A real scene without a hand, as track_kinect reads it: a depth image with its intrinsics,
+// or an organised PCD whose intrinsics come from where its points lie.
+struct Scene {
+  std::vector<Eigen::Vector3f> points;
+  handpose::FitView view;
+};
+
+Scene depth_scene(const std::string& file, double scale) {
+  io::DepthParams dp;
+  dp.scale = scale;
+  const auto image = io::read_png(ht::real_data(file));
+  const auto cloud = io::depth_to_cloud(image, dp);
+  const auto& k = dp.intrinsics;
+  return {cloud.points, {k.fx, k.fy, k.cx, k.cy, image.width, image.height}};
+}
+
+Scene pcd_scene(const std::string& file) {
+  auto pcd = ht::read_pcd(ht::real_data(file));
+  const auto k = io::organised_intrinsics(pcd.points, pcd.width, pcd.height);
+  REQUIRE(k.has_value());
+  return {std::move(pcd.points),
+          {k->fx, k->fy, k->cx, k->cy, static_cast<int>(pcd.width), static_cast<int>(pcd.height)}};
+}
+
+}  // namespace
+
+TEST_CASE("real scenes without a hand: no hand track, and no new search every frame",
+          "[matching][real]") {
+  // The person before a wall (no hand held out), the TUM office desk, PCL's office and a table
+  // with two boxes (three frames). Each has clusters the templates match with a few
+  // millimetres of RMSE, but the fitted hand leaves 30-55% of their points unexplained
+  // (FitStageParams::min_inlier_share). PCL's mug and carton tabletops are not here: a fist
+  // explains them (README, known gaps).
+  const std::string grabber = "pcl_test/grabber_sequences/pcd/frame_20121214T1422";
+  std::vector<std::pair<std::string, Scene>> scenes;
+  scenes.emplace_back("depth.png", depth_scene("open3d_testdata/depth.png", 0.001));
+  scenes.emplace_back("TUM_depth.png", depth_scene("open3d_testdata/TUM_depth.png", 0.0002));
+  scenes.emplace_back("office1.pcd", pcd_scene("pcl_test/office1.pcd"));
+  for (const char* f : {"55.814212.pcd", "56.068683.pcd", "56.332395.pcd"})
+    scenes.emplace_back(f, pcd_scene(grabber + f));
+  for (const auto& [name, scene] : scenes) {
+    INFO(name);
+    handpose::EstimatorParams ep;
+    ep.matcher.seed = 1;
+    ep.matcher.num_threads = 2;
+    handpose::HandPoseEstimator est(paper_gestures(), ep);
+    est.set_view(scene.view);
+    const auto& first = est.process(scene.points);
+    CHECK(first.track("hand") == nullptr);
+    CHECK(first.state == handpose::TrackState::empty);
+    CHECK(first.cluster_count > 0);
+  }
+}
+
+TEST_CASE("after a search that found no hand, the next retry_frames frames search nothing",
+          "[matching][real]") {
+  // PCL's office, then a real hand (the first palm of the ASL set): the hand is found only
+  // once retry_frames frames have passed.
+  const Scene office = pcd_scene("pcl_test/office1.pcd");
+  const auto frames =
+      handpose::examples::read_manifest(ht::real_data("asl_kinect_dev/manifest.tsv"));
+  const auto palm =
+      std::find_if(frames.begin(), frames.end(), [](const auto& f) { return f.label == "palm"; });
+  REQUIRE(palm != frames.end());
+  const auto image = io::read_png(palm->path);
+  const auto hand = io::depth_to_cloud(image, palm->depth);
+  const auto& k = palm->depth.intrinsics;
+  handpose::EstimatorParams ep;
+  ep.matcher.seed = 1;
+  ep.matcher.num_threads = 2;
+  ep.matcher.fit.retry_frames = 2;
+  handpose::HandPoseEstimator est(paper_gestures(), ep);
+  est.set_view(office.view);
+  CHECK(est.process(office.points).tracks.empty());
+  est.set_view(handpose::FitView{k.fx, k.fy, k.cx, k.cy, image.width, image.height});
+  for (int frame = 1; frame <= 3; ++frame) {
+    INFO("frame " << frame);
+    const auto& r = est.process(hand.points);
+    if (frame <= ep.matcher.fit.retry_frames) {
+      CHECK(r.tracks.empty());
+      CHECK(r.state == handpose::TrackState::empty);
+    } else {
+      CHECK(r.track("hand") != nullptr);
+    }
+  }
 }

@@ -37,8 +37,11 @@ struct HandFitResiduals {
   double data_rms = std::numeric_limits<double>::infinity();
   /// [m] RMS distance of the visible model samples' nearest data points to the surface.
   double model_rms = std::numeric_limits<double>::infinity();
-  double inlier_share = 0.0;      ///< share of the data points within `outlier` of the model
-  double coverage = 0.0;          ///< share of the visible model samples with data within `covered`
+  double inlier_share = 0.0;  ///< share of the data points within `outlier` of the model
+  double coverage = 0.0;      ///< share of the visible model samples with data within `covered`
+  /// Share of the visible forearm samples with data within `covered` (1 when none is
+  /// visible: without a view the forearm is not sampled).
+  double arm_coverage = 1.0;
   double temporal = 0.0;          ///< the temporal prior's energy (0 from a fresh start)
   double prior = 0.0;             ///< the joint-coupling prior's energy
   std::size_t data_points = 0;    ///< data points used
@@ -309,12 +312,17 @@ class FitEnergy {
     stats_.data_points = n_data;
     stats_.model_samples = n_model;
     double sum_data = 0.0, sum_model = 0.0;
-    std::size_t covered = 0;
+    std::size_t covered = 0, arm_samples = 0, arm_covered = 0;
     FitJacobianRow J;
     for (const Correspondence& c : pairs_) {
       const double r = linear_residual(c, &J);
       if (c.model) {
-        covered += std::abs(r) < p_.covered ? 1 : 0;
+        const bool near = std::abs(r) < p_.covered;
+        covered += near ? 1 : 0;
+        if (posed_.parts[c.part].forearm) {
+          ++arm_samples;
+          arm_covered += near ? 1 : 0;
+        }
         sum_model += r * r;
         take(r, p_.model_weight * huber_weight(r, p_.model_huber) / static_cast<double>(n_model), J,
              posed_.parts[c.part].bone);
@@ -330,6 +338,8 @@ class FitEnergy {
       stats_.model_rms = std::sqrt(sum_model / static_cast<double>(n_model));
       stats_.coverage = static_cast<double>(covered) / static_cast<double>(n_model);
     }
+    if (arm_samples > 0)
+      stats_.arm_coverage = static_cast<double>(arm_covered) / static_cast<double>(arm_samples);
     stats_.inlier_share =
         data_.empty() ? 0.0 : static_cast<double>(n_data) / static_cast<double>(data_.size());
   }

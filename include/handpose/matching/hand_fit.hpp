@@ -55,6 +55,12 @@ struct FitStageParams {
   /// A new fitted gesture is reported once it has been read this many frames in a row (the
   /// first frame of a track reports its reading at once).
   int label_frames = 2;
+  /// A searched fit is a hand (HandFitStage::explains_hand) when it explains at least this
+  /// share of its points (within HandFitParams::outlier): a hand explains nearly all of its
+  /// cluster; a body, a desk or a wall leaves a third of it or more unexplained.
+  double min_inlier_share = 0.9;
+  /// Frames after a search that found no hand before a new track is searched for.
+  int retry_frames = 15;
 
   /// @throws std::invalid_argument naming the field out of its domain
   void validate() const {
@@ -67,6 +73,10 @@ struct FitStageParams {
       throw std::invalid_argument("FitStageParams: level_rate must be in (0, 1]");
     if (label_frames < 1)
       throw std::invalid_argument("FitStageParams: label_frames must be >= 1");
+    if (!(min_inlier_share >= 0.0 && min_inlier_share <= 1.0))
+      throw std::invalid_argument("FitStageParams: min_inlier_share must be in [0, 1]");
+    if (retry_frames < 0)
+      throw std::invalid_argument("FitStageParams: retry_frames must be >= 0");
   }
 };
 
@@ -105,9 +115,10 @@ class HandFitStage {
   /// per entry of `indices`; empty indices: the whole cloud), the noise within the hand's
   /// reach of its centre (hand_reach) and the clusters wholly within it. `fresh`: the track was
   /// (re)started this frame by a search, so the fit searches too. `report_fitted`: the fitted
-  /// gesture names the track.
+  /// gesture names the track. Returns false when a search found no hand there
+  /// (explains_hand): the fit is then forgotten, and the caller drops the track.
   template <point_cloud Cloud>
-  void update(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c,
+  bool update(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c,
               const FrameClusters& clusters, FrameResult& out, bool fresh, bool report_fitted) {
     Track* hand = nullptr;
     for (auto& t : out.tracks) {
@@ -117,16 +128,21 @@ class HandFitStage {
     if (hand == nullptr || hand->cluster < 0) {
       if (out.state != TrackState::lost)
         reset();  // no hand, or it coasts: the next one is searched for
-      return;
+      return true;
     }
     if (const ClusterCloud* front = front_of(clusters, *hand))
       points_.assign(front->points.begin(), front->points.end());
     else
       gather(cloud, indices, c, hand->cluster);
+    searched_ = false;
     HandFit fit = fresh || !last_ ? search(*hand) : follow(*hand);
     if (!fit.ok()) {
       reset();
-      return;
+      return true;
+    }
+    if (searched_ && !explains_hand(fit)) {
+      reset();
+      return false;
     }
     const HandFitter& fitter = fitter_of(fit.handedness);
     FittedHand fh;
@@ -137,6 +153,12 @@ class HandFitStage {
     hand->hand = std::move(fh);
     if (report_fitted)
       hand->template_name = hand->hand->gesture;
+    return true;
+  }
+
+  /// Whether a fit found a hand: it explains its points (min_inlier_share).
+  [[nodiscard]] bool explains_hand(const HandFit& fit) const {
+    return fit.ok() && fit.residuals.inlier_share >= p_.min_inlier_share;
   }
 
   [[nodiscard]] const FitStageParams& params() const noexcept { return p_; }
@@ -206,6 +228,7 @@ class HandFitStage {
   // Every hand searched from the named poses of the track's candidates, placed by shape and
   // at the templates' rigid poses; the lowest energy wins.
   HandFit search(const Track& hand) {
+    searched_ = true;
     poses_.clear();
     starts_.clear();
     const auto& known = HandPose::names();
@@ -309,15 +332,15 @@ class HandFitStage {
   std::vector<HandFit> found_;              // a search's fit of each hand
   std::vector<std::exception_ptr> errors_;  // ... or what it threw
   double reach_ = 0.0;
-  std::vector<Eigen::Vector3f> points_;
-  std::vector<std::uint8_t> within_;  // per cluster id: wholly within the hand's reach  // the
-                                      // hand's points this frame [m], camera frame
+  std::vector<Eigen::Vector3f> points_;  // the hand's points this frame [m], camera frame
+  std::vector<std::uint8_t> within_;     // per cluster id: wholly within the hand's reach
   std::vector<HandPose> poses_;
   std::vector<HandFitStart> starts_;
   std::optional<HandFit> last_;
   double level_ = 0.0;  // [m] the running data RMS of the track's fits
   std::string label_, pending_;
   int pending_frames_ = 0;
+  bool searched_ = false;  // this frame's fit came from a search
 };
 
 }  // namespace handpose

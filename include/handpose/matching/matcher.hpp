@@ -74,6 +74,7 @@ class PoseMatcher {
     std::visit([](auto& t) { t.reset(); }, tracker_);
     fit_.reset();
     frame_ = 0;
+    quiet_until_ = 0;
   }
 
   /// One frame, taken at time `stamp_s` [s] (the sensor's clock; later frames, later
@@ -93,6 +94,10 @@ class PoseMatcher {
     out.state = TrackState::empty;
     clusters_.gather(cloud, indices, c, !background_removed && p_.clusters.crop_extent > 0.0);
     out.cluster_count = clusters_.cluster_count();
+    if (frame_ < quiet_until_) {  // a search found no hand a moment ago: not every frame
+      ++frame_;
+      return;
+    }
     const Searcher search(p_.search, {frame_, p_.seed, p_.num_threads, grasping_}, scorer_,
                           clusters_, icp_workspace_);
     const LossTest loss(p_.loss, !grasping_, set_);
@@ -138,7 +143,8 @@ class PoseMatcher {
   }
 
   // The hand track fitted (FitStageParams), except while it holds the object: the hand's
-  // cluster is then the object's too. A grasp's hand keeps its template's name.
+  // cluster is then the object's too. A grasp's hand keeps its template's name. For
+  // gestures, a search whose fit finds no hand (HandFitStage::explains_hand) leaves no track.
   template <point_cloud Cloud>
   void fit_hand(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c,
                 FrameResult& out) {
@@ -148,8 +154,15 @@ class PoseMatcher {
       fit_.reset();
       return;
     }
-    fit_.update(cloud, indices, c, clusters_, out, out.state == TrackState::searching,
-                report_fitted_);
+    if (fit_.update(cloud, indices, c, clusters_, out, out.state == TrackState::searching,
+                    report_fitted_) ||
+        grasping_)
+      return;
+    // No hand: no track; the scene is searched again retry_frames later.
+    std::visit([](auto& t) { t.reset(); }, tracker_);
+    out.tracks.clear();
+    out.state = TrackState::empty;
+    quiet_until_ = frame_ + 1 + p_.fit.retry_frames;
   }
 
   // Whether the fitted gesture names the hand track: for gestures (Algorithm 2), when asked,
@@ -224,6 +237,7 @@ class PoseMatcher {
   std::vector<double> scores_;  // the label hysteresis' buffer
   IcpWorkspace icp_workspace_;  // the tracking ICP's
   int frame_ = 0;
+  int quiet_until_ = 0;  // no search before this frame (FitStageParams::retry_frames)
 };
 
 }  // namespace handpose

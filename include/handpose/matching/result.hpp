@@ -18,7 +18,8 @@ namespace handpose {
 
 /// What the matcher is doing (FrameResult::state).
 enum class TrackState : std::uint8_t {
-  empty,        ///< no usable cluster in the frame: nothing tracked
+  empty,        ///< no usable cluster in the frame, or none a hand was found on (the fit's
+                ///< FitStageParams::min_inlier_share): nothing tracked
   searching,    ///< a full stochastic search ran this frame (first frame, or after a loss)
                 ///< and started the track (the searches that confirm or recheck a running
                 ///< track, FollowParams::confirm_searches and the recheck, report `tracking`)
