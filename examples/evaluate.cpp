@@ -7,7 +7,13 @@
 // time, as a table and (with --json FILE) as JSON.
 //
 //   evaluate [--sequences static,rotate,ball,bottle,gestures] [--seed N] [--hand-distance M]
-//            [--noise-scale S] [--frames N] [--threads N] [--json FILE] [--log]
+//            [--noise-scale S] [--hand-scale S | --population N] [--frames N] [--threads N]
+//            [--json FILE] [--log]
+//
+// The sequences' hand is the standard one (the templates' own), or S times its size with
+// --hand-scale, or with --population N each sequence runs once for each of N other hands
+// (synth::population_hand of the seed: sizes 0.85-1.15, palm and finger proportions varied),
+// pooled into one row.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -30,6 +36,8 @@ struct Options {
   std::uint64_t seed = 1;
   double hand_distance = 1.8;
   double noise_scale = 1.0;
+  double hand_scale = 1.0;
+  int population = 0;  // > 0: that many hands of synth::population_hand
   int frames = 0;
   int threads = 2;
   std::string json;
@@ -39,7 +47,8 @@ struct Options {
 [[noreturn]] void usage(const char* msg) {
   std::fprintf(stderr,
                "evaluate: %s\nusage: evaluate [--sequences a,b,...] [--seed N] [--hand-distance M]"
-               " [--noise-scale S] [--frames N] [--threads N] [--json FILE] [--log]\n",
+               " [--noise-scale S] [--hand-scale S | --population N] [--frames N] [--threads N]"
+               " [--json FILE] [--log]\n",
                msg);
   std::exit(2);
 }
@@ -64,6 +73,14 @@ Options parse(int argc, char** argv) {
       o.hand_distance = std::stod(value());
     } else if (a == "--noise-scale") {
       o.noise_scale = std::stod(value());
+    } else if (a == "--hand-scale") {
+      o.hand_scale = std::stod(value());
+      if (!(o.hand_scale > 0.0) || !std::isfinite(o.hand_scale))
+        usage("--hand-scale needs a number > 0");
+    } else if (a == "--population") {
+      o.population = std::stoi(value());
+      if (o.population < 1)
+        usage("--population needs a count >= 1");
     } else if (a == "--frames") {
       o.frames = std::stoi(value());
     } else if (a == "--threads") {
@@ -92,23 +109,24 @@ struct Report : handpose::examples::Accuracy {
   std::vector<double> tracking_ms;
 };
 
-Report run(const std::string& name, const Options& o, const handpose::TemplateSet& all) {
+void run_hand(const std::string& name, const handpose::HandDimensions& hand, const Options& o,
+              const handpose::TemplateSet& all, Report& r) {
   namespace hs = handpose::synth;
   namespace ex = handpose::examples;
   const auto seq = hs::make_sequence(name, {.seed = o.seed,
                                             .hand_distance = o.hand_distance,
                                             .noise_scale = o.noise_scale,
-                                            .frames = o.frames});
+                                            .frames = o.frames,
+                                            .hand = hand});
   handpose::HandPoseEstimator est(ex::template_set_for(name, all),
                                   ex::estimator_params_for(name, o.seed, o.threads));
-  Report r;
-  r.sequence = name;
+  const bool first_hand = r.frames == 0;
   for (std::size_t i = 0; i < seq.size(); ++i) {
     const auto frame = seq.render(i);
     const auto& res = est.process(frame.points, seq.frames[i].time);
-    if (i == 0) {
+    if (i == 0 && first_hand) {
       r.first_ms = res.timings_ms.total;
-    } else {
+    } else if (i > 0) {
       r.tracking_ms.push_back(res.timings_ms.total);
       r.planes += res.timings_ms.planes;
       r.clusters += res.timings_ms.clusters;
@@ -134,6 +152,25 @@ Report run(const std::string& name, const Options& o, const handpose::TemplateSe
       std::fprintf(stderr, "\n");
     }
   }
+}
+
+// The hands a run uses: the standard one at --hand-scale, or the --population.
+std::vector<handpose::HandDimensions> hands_of(const Options& o) {
+  std::vector<handpose::HandDimensions> out;
+  for (int k = 0; k < o.population; ++k)
+    out.push_back(handpose::synth::population_hand(o.seed, static_cast<std::size_t>(k)));
+  if (out.empty()) {
+    out.emplace_back();
+    out.back().scale = o.hand_scale;
+  }
+  return out;
+}
+
+Report run(const std::string& name, const Options& o, const handpose::TemplateSet& all) {
+  Report r;
+  r.sequence = name;
+  for (const handpose::HandDimensions& hand : hands_of(o))
+    run_hand(name, hand, o, all, r);
   return r;
 }
 
@@ -177,7 +214,8 @@ int main(int argc, char** argv) {
       return 1;
     }
     out << "{\"seed\": " << o.seed << ", \"hand_distance\": " << o.hand_distance
-        << ", \"noise_scale\": " << o.noise_scale << ", \"sequences\": [";
+        << ", \"noise_scale\": " << o.noise_scale << ", \"hand_scale\": " << o.hand_scale
+        << ", \"population\": " << o.population << ", \"sequences\": [";
     for (std::size_t k = 0; k < reports.size(); ++k) {
       const Report& r = reports[k];
       const double n = std::max(1, r.frames - 1);

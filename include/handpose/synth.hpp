@@ -10,6 +10,7 @@
 #include <handpose/synth/camera.hpp>
 #include <handpose/synth/hand.hpp>
 #include <handpose/synth/objects.hpp>
+#include <handpose/synth/population.hpp>
 #include <handpose/synth/primitives.hpp>
 #include <handpose/synth/sequences.hpp>
 #include <handpose/synth/templates.hpp>

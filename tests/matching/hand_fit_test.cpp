@@ -142,6 +142,29 @@ TEST_CASE("which label a track reports: the fitted gesture, the template's, or n
   CHECK(h->hand->gesture == "gun");
 }
 
+TEST_CASE("hands of other sizes and proportions: the fit takes their scale and keypoints",
+          "[matching][fit]") {
+  // Three hands of the population (synth::population_hand), none of them the templates' hand,
+  // through static's first 70 frames: its first gesture and the change to the second at 60.
+  for (std::size_t k = 0; k < 3; ++k) {
+    const HandDimensions dims = hs::population_hand(11, k);
+    INFO("hand " << k << ", scale " << dims.scale);
+    HandPoseEstimator est(paper_set(), gesture_params());
+    const auto seq = hs::make_sequence("static", {.seed = 5, .hand = dims});
+    for (std::size_t i = 0; i < 70; ++i) {
+      INFO("frame " << i);
+      const auto& truth = seq.frames[i].truth;
+      const Track* h = est.process(seq.render(i).points, seq.frames[i].time).track("hand");
+      REQUIRE(h != nullptr);
+      REQUIRE(h->hand.has_value());
+      if (i == 60 || i == 61)
+        continue;  // the hysteresis of the change
+      CHECK(h->hand->gesture == truth.gesture);
+      CHECK(keypoint_error(*h->hand, truth.joints) < 0.015);
+    }
+  }
+}
+
 TEST_CASE("the fit's parameters are validated with the matcher's, naming the field",
           "[matching][fit]") {
   const auto bad = [](auto&& change) {

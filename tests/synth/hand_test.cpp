@@ -150,3 +150,43 @@ TEST_CASE("the forearm follows the wrist DoFs", "[synth]") {
   CHECK((bent.fingers[1][3] - straight.fingers[1][3]).norm() <
         1e-12);  // the hand's shape is the same
 }
+
+TEST_CASE("a population of hands: seeded, within its spreads, each hand its own", "[synth]") {
+  const HandDimensions standard;
+  const PopulationParams p;
+  double smallest = 10.0, largest = 0.0;
+  for (std::size_t k = 0; k < 200; ++k) {
+    const HandDimensions d = population_hand(7, k);
+    CHECK_NOTHROW(d.validate());
+    smallest = std::min(smallest, d.scale);
+    largest = std::max(largest, d.scale);
+    CHECK(d.scale >= p.min_scale);
+    CHECK(d.scale <= p.max_scale);
+    CHECK(std::abs(d.palm_width / standard.palm_width - 1.0) <= p.palm);
+    CHECK(std::abs(d.palm_length / standard.palm_length - 1.0) <= p.palm);
+    for (std::size_t f = 0; f < 4; ++f) {
+      const double r = d.phalanges[f][0] / standard.phalanges[f][0];
+      CHECK(std::abs(r - 1.0) <= p.fingers);
+      // A finger's phalanges keep their proportions.
+      CHECK(d.phalanges[f][2] / standard.phalanges[f][2] == Approx(r));
+    }
+    CHECK(std::abs(d.thumb_radius / standard.thumb_radius - 1.0) <= p.radius);
+  }
+  // The draws fill the range: sizes near both ends.
+  CHECK(smallest < 0.88);
+  CHECK(largest > 1.12);
+  // The same (seed, index), the same hand; another index or seed, another hand.
+  CHECK(population_hand(7, 3).palm_width == population_hand(7, 3).palm_width);
+  CHECK(population_hand(7, 3).scale != population_hand(7, 4).scale);
+  CHECK(population_hand(7, 3).scale != population_hand(8, 3).scale);
+  // No spread: the standard hand at the one size.
+  const HandDimensions same = population_hand(1, 0, {1.0, 1.0, 0.0, 0.0, 0.0});
+  CHECK(same.scale == 1.0);
+  CHECK(same.palm_width == standard.palm_width);
+  CHECK(same.phalanges[1][1] == standard.phalanges[1][1]);
+  CHECK_THROWS_WITH(population_hand(1, 0, {1.2, 0.9}), Contains("min_scale"));
+  CHECK_THROWS_WITH(population_hand(1, 0, {0.85, 1.15, -0.1}), Contains("palm"));
+  CHECK_THROWS_WITH(population_hand(1, 0, {0.85, 1.15, 0.1, 0.6}), Contains("fingers"));
+  CHECK_THROWS_WITH(population_hand(1, 0, {0.85, 1.15, 0.1, 0.1, std::nan("")}),
+                    Contains("radius"));
+}
