@@ -7,13 +7,13 @@
 // time, as a table and (with --json FILE) as JSON.
 //
 //   evaluate [--sequences static,rotate,ball,bottle,gestures] [--seed N] [--hand-distance M]
-//            [--noise-scale S] [--hand-scale S | --population N] [--frames N] [--threads N]
-//            [--json FILE] [--log]
+//            [--noise-scale S] [--hand-scale S | --population N] [--left] [--frames N]
+//            [--threads N] [--json FILE] [--log]
 //
 // The sequences' hand is the standard one (the templates' own), or S times its size with
 // --hand-scale, or with --population N each sequence runs once for each of N other hands
 // (synth::population_hand of the seed: sizes 0.85-1.15, palm and finger proportions varied),
-// pooled into one row.
+// pooled into one row. --left: the hand is a left one (the mirrored model).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -38,6 +38,7 @@ struct Options {
   double noise_scale = 1.0;
   double hand_scale = 1.0;
   int population = 0;  // > 0: that many hands of synth::population_hand
+  bool left = false;   // a left hand
   int frames = 0;
   int threads = 2;
   std::string json;
@@ -47,8 +48,8 @@ struct Options {
 [[noreturn]] void usage(const char* msg) {
   std::fprintf(stderr,
                "evaluate: %s\nusage: evaluate [--sequences a,b,...] [--seed N] [--hand-distance M]"
-               " [--noise-scale S] [--hand-scale S | --population N] [--frames N] [--threads N]"
-               " [--json FILE] [--log]\n",
+               " [--noise-scale S] [--hand-scale S | --population N] [--left] [--frames N]"
+               " [--threads N] [--json FILE] [--log]\n",
                msg);
   std::exit(2);
 }
@@ -81,6 +82,8 @@ Options parse(int argc, char** argv) {
       o.population = std::stoi(value());
       if (o.population < 1)
         usage("--population needs a count >= 1");
+    } else if (a == "--left") {
+      o.left = true;
     } else if (a == "--frames") {
       o.frames = std::stoi(value());
     } else if (a == "--threads") {
@@ -113,11 +116,13 @@ void run_hand(const std::string& name, const handpose::HandDimensions& hand, con
               const handpose::TemplateSet& all, Report& r) {
   namespace hs = handpose::synth;
   namespace ex = handpose::examples;
-  const auto seq = hs::make_sequence(name, {.seed = o.seed,
-                                            .hand_distance = o.hand_distance,
-                                            .noise_scale = o.noise_scale,
-                                            .frames = o.frames,
-                                            .hand = hand});
+  const auto seq = hs::make_sequence(
+      name, {.seed = o.seed,
+             .hand_distance = o.hand_distance,
+             .noise_scale = o.noise_scale,
+             .frames = o.frames,
+             .hand = hand,
+             .handedness = o.left ? handpose::Handedness::left : handpose::Handedness::right});
   handpose::HandPoseEstimator est(ex::template_set_for(name, all),
                                   ex::estimator_params_for(name, o.seed, o.threads));
   const bool first_hand = r.frames == 0;
@@ -204,6 +209,8 @@ int main(int argc, char** argv) {
     if (r.touching > 0)
       std::printf("; interaction chosen in %d of %d touching frames", r.interaction_chosen,
                   r.touching);
+    if (r.handed_frames > 0)
+      std::printf("; handedness right in %d of %d fitted frames", r.handed_right, r.handed_frames);
     std::printf("\n");
     reports.push_back(r);
   }
@@ -215,7 +222,8 @@ int main(int argc, char** argv) {
     }
     out << "{\"seed\": " << o.seed << ", \"hand_distance\": " << o.hand_distance
         << ", \"noise_scale\": " << o.noise_scale << ", \"hand_scale\": " << o.hand_scale
-        << ", \"population\": " << o.population << ", \"sequences\": [";
+        << ", \"population\": " << o.population << ", \"left\": " << (o.left ? "true" : "false")
+        << ", \"sequences\": [";
     for (std::size_t k = 0; k < reports.size(); ++k) {
       const Report& r = reports[k];
       const double n = std::max(1, r.frames - 1);
@@ -223,6 +231,7 @@ int main(int argc, char** argv) {
           << ", \"gesture_accuracy\": " << static_cast<double>(r.correct) / r.frames
           << ", \"fit_gesture_accuracy\": " << json_number(r.fit_accuracy())
           << ", \"keypoint_error_mm_median\": " << json_number(percentile(r.keypoint_mm, 0.5))
+          << ", \"handedness_share\": " << json_number(r.handedness_share())
           << ", \"rotation_error_deg\": {\"median\": " << percentile(r.rot_deg, 0.5)
           << ", \"p95\": " << percentile(r.rot_deg, 0.95) << "}"
           << ", \"translation_error_mm\": {\"median\": " << percentile(r.trans_mm, 0.5)

@@ -63,6 +63,8 @@ struct Accuracy {
   /// Frames whose true gesture finger states can name (has_gesture_rule), and those whose
   /// fitted hand read as it: the fit's gesture accuracy whichever label the track reports.
   int fit_frames = 0, fit_correct = 0;
+  /// Frames with a fitted hand, and those whose handedness is the truth's.
+  int handed_frames = 0, handed_right = 0;
   bool object_identified = false;
   std::vector<double> rot_deg, trans_mm, object_mm, rmse_mm;
   std::vector<double> keypoint_mm;  ///< per fitted frame, the mean of the 21 keypoints' errors
@@ -101,6 +103,8 @@ struct Accuracy {
     if (hand == nullptr || !hand->hand)
       return;
     fit_correct += nameable && hand->hand->gesture == truth.gesture ? 1 : 0;
+    ++handed_frames;
+    handed_right += hand->hand->fit.handedness == truth.handedness ? 1 : 0;
     const auto want = truth.joints.keypoints();
     double sum = 0.0;
     for (std::size_t k = 0; k < want.size(); ++k)
@@ -109,6 +113,9 @@ struct Accuracy {
   }
   [[nodiscard]] double fit_accuracy() const {
     return fit_frames > 0 ? static_cast<double>(fit_correct) / fit_frames : std::nan("");
+  }
+  [[nodiscard]] double handedness_share() const {
+    return handed_frames > 0 ? static_cast<double>(handed_right) / handed_frames : std::nan("");
   }
   [[nodiscard]] double gesture_accuracy() const {
     return frames > 0 ? static_cast<double>(correct) / frames : 0.0;

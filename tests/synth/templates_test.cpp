@@ -264,3 +264,33 @@ TEST_CASE("make_scene: wall, table, hand with forearm, object", "[synth]") {
   spec.wall_distance = 1.0;
   CHECK_THROWS_WITH(make_scene(spec), Contains("table"));
 }
+
+TEST_CASE("sequences of a left hand: the mirrored hand in the same script", "[synth]") {
+  const auto right = make_sequence("static", {.seed = 2, .frames = 3});
+  const auto left =
+      make_sequence("static", {.seed = 2, .frames = 3, .handedness = handpose::Handedness::left});
+  REQUIRE(left.size() == right.size());
+  for (std::size_t i = 0; i < left.size(); ++i) {
+    const auto& l = left.frames[i].truth;
+    const auto& r = right.frames[i].truth;
+    CHECK(l.handedness == handpose::Handedness::left);
+    CHECK(r.handedness == handpose::Handedness::right);
+    CHECK(l.gesture == r.gesture);
+    CHECK(l.T_camera_hand.isApprox(r.T_camera_hand));
+    // In the hand's frame the left keypoints are the right ones with x negated.
+    const auto lk = l.joints.keypoints(), rk = r.joints.keypoints();
+    const Eigen::Isometry3d to_hand = r.T_camera_hand.inverse();
+    for (std::size_t k = 0; k < lk.size(); ++k) {
+      Eigen::Vector3d m = to_hand * rk[k];
+      m.x() = -m.x();
+      CHECK((to_hand * lk[k] - m).norm() < 1e-9);
+    }
+    // And the thumb is on the other side: the depth images differ.
+    CHECK(left.render(i).points.size() == right.render(i).points.size());
+  }
+  const auto lp = left.render(0).points, rp = right.render(0).points;
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < lp.size(); ++k)
+    differ += lp[k].allFinite() != rp[k].allFinite() ? 1 : 0;
+  CHECK(differ > 100);
+}

@@ -33,6 +33,7 @@ struct SequenceParams {
   double wall_distance = 2.0;  ///< [m] pushed back to hand_distance + 0.2 when closer
   DepthCamera camera{};        ///< its sensor model, with noise_scale applied
   HandDimensions hand{};
+  Handedness handedness = Handedness::right;  ///< a left hand is the mirrored model
   ObjectDimensions objects{};
 
   void validate() const {
@@ -63,6 +64,7 @@ struct FrameTruth {
   /// template should win.
   bool touching = false;
   HandJoints joints;  ///< the hand's joints in the camera frame
+  Handedness handedness = Handedness::right;
 };
 
 struct SequenceFrame {
@@ -341,7 +343,7 @@ struct GraspScript {
   p.validate();
   const std::string n(name);
   detail::check_sequence_name(n);
-  const HandModel model(p.hand);
+  const HandModel model(p.hand, JointLimits::standard(), p.handedness);
   Sequence seq;
   seq.name = n;
   seq.seed = p.seed;
@@ -385,6 +387,7 @@ struct GraspScript {
     if (grasping)
       pose[Dof::wrist_flexion] = -60 * deg;
     truth.joints = model.joints(pose).transformed(T_hand);
+    truth.handedness = p.handedness;
     if (grasping) {
       // Touching: the hand's surface within 1 cm of the object's (where their clusters merge).
       const Scene hand = hand_primitives(model, pose, false).transformed(T_hand);
