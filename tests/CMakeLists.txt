@@ -4,38 +4,49 @@ include(Catch)
 set(HANDPOSE_REAL_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/real" CACHE PATH
     "Real sensor data (../shared/data/real beside the clone)")
 
-add_executable(handpose_tests
+# The files that hold a [threads] test, apart so that the TSan run of .ci/run builds only them.
+set(handpose_thread_test_sources
   core/parallel_test.cpp
-  core/random_test.cpp
-  cloud/concept_test.cpp
   search/kdtree_test.cpp
-  search/nn_grid_test.cpp
-  registration/rigid_test.cpp
   registration/icp_test.cpp
   registration/stochastic_icp_test.cpp
   segmentation/plane_ransac_test.cpp
   segmentation/remove_planes_test.cpp
   segmentation/clustering_test.cpp
+  matching/hand_fit_test.cpp
+  matching/matcher_test.cpp)
+set(handpose_test_sources
+  ${handpose_thread_test_sources}
+  core/random_test.cpp
+  cloud/concept_test.cpp
+  search/nn_grid_test.cpp
+  registration/rigid_test.cpp
   model/hand_model_test.cpp
   fitting/hand_fitter_test.cpp
   synth/hand_test.cpp
   synth/camera_test.cpp
   synth/templates_test.cpp
   matching/geodesic_test.cpp
-  matching/hand_fit_test.cpp
-  matching/matcher_test.cpp
   matching/real_data_test.cpp
   matching/parts_test.cpp
   golden/golden_trace_test.cpp
   io/io_test.cpp)
-target_include_directories(handpose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
-                                                  ${PROJECT_SOURCE_DIR}/examples)
-target_link_libraries(handpose_tests PRIVATE handpose::handpose Catch2::Catch2WithMain)
-target_compile_definitions(handpose_tests PRIVATE
-  HANDPOSE_REAL_DATA_DIR="${HANDPOSE_REAL_DATA_DIR}"
-  HANDPOSE_GOLDEN_TRACE="${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_trace.txt"
-  HANDPOSE_GOLDEN_REAL="${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_real.txt")
-target_compile_options(handpose_tests PRIVATE ${HANDPOSE_WARNINGS})
+
+function(handpose_test_target name)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                                             ${PROJECT_SOURCE_DIR}/examples)
+  target_link_libraries(${name} PRIVATE handpose::handpose Catch2::Catch2WithMain)
+  target_compile_definitions(${name} PRIVATE
+    HANDPOSE_REAL_DATA_DIR="${HANDPOSE_REAL_DATA_DIR}"
+    HANDPOSE_GOLDEN_TRACE="${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_trace.txt"
+    HANDPOSE_GOLDEN_REAL="${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_real.txt")
+  target_compile_options(${name} PRIVATE ${HANDPOSE_WARNINGS})
+endfunction()
+
+add_executable(handpose_tests ${handpose_test_sources})
+handpose_test_target(handpose_tests)
+add_executable(handpose_thread_tests EXCLUDE_FROM_ALL ${handpose_thread_test_sources})
+handpose_test_target(handpose_thread_tests)
 catch_discover_tests(handpose_tests)
 
 # Writes the golden traces the tests compare against (tests/golden/record_golden.cpp).

@@ -14,7 +14,6 @@
 #include "golden/golden_real.hpp"
 #include "golden/golden_trace.hpp"
 
-
 #ifndef HANDPOSE_GOLDEN_TRACE
 #error "HANDPOSE_GOLDEN_TRACE must be defined by the build"
 #endif
@@ -103,9 +102,9 @@ TEST_CASE("golden trace: the line compare tells numbers 1e-9 apart from words", 
   CHECK_FALSE(same_line(a, a + " 1"));
 }
 
-TEST_CASE("golden trace: the first frames of every sequence at seeds 0-4 are as recorded",
+TEST_CASE("golden trace: the first two frames of every sequence at seeds 0-4 are as recorded",
           "[golden][matching]") {
-  check_against_trace(4);
+  check_against_trace(2);  // a search and a confirming search; every frame is the [slow] case
 }
 
 TEST_CASE("golden trace: every frame of every sequence at seeds 0-4 is as recorded",

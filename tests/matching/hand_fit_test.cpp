@@ -143,7 +143,7 @@ TEST_CASE("which label a track reports: the fitted gesture, the template's, or n
 }
 
 TEST_CASE("hands of other sizes and proportions: the fit takes their scale and keypoints",
-          "[matching][fit]") {
+          "[matching][fit][slow]") {
   // Three hands of the population (synth::population_hand), none of them the templates' hand,
   // through static's first 70 frames: its first gesture and the change to the second at 60.
   for (std::size_t k = 0; k < 3; ++k) {

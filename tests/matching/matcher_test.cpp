@@ -329,7 +329,7 @@ TEST_CASE("a table 2.5 m away, a smaller share of the frame, is still background
 }
 
 TEST_CASE("a gesture track's loss bound follows the depth noise down too (a hand at 1.2 m)",
-          "[matching]") {
+          "[matching][slow]") {
   // The gestures sequence at 1.2 m, from gun (frame 50) into approach_1 (frame 60 on). The
   // right gesture fits there to 2-3 mm; a wrong one left from the change fits to 7-9 mm,
   // inside the 15 mm bound of 1.8 m but not inside 0.44 x 15 mm, the bound at 1.2 m.
@@ -387,7 +387,8 @@ TemplateSet gesture_templates(const TemplateSet& from = all_templates()) {
 
 }  // namespace
 
-TEST_CASE("a track that slides fast is checked from its last pose (doubled noise)", "[matching]") {
+TEST_CASE("a track that slides fast is checked from its last pose (doubled noise)",
+          "[matching][slow]") {
   // The gestures sequence with doubled noise, from gun (frame 50) into approach_1 (60 on).
   // After the change the fit slides along the forearm and the constant-velocity start carries
   // it further each frame (11 cm off by frame 80 here) while its score stays inside the bound;

@@ -89,7 +89,7 @@ int sr305_palms(double crop_extent, bool geodesic, bool fitted = true) {
 }  // namespace
 
 TEST_CASE("the SR305 open-palm frames: a hand before the body at its depth is found in front",
-          "[matching][real]") {
+          "[matching][real][slow]") {
   // In most frames the hand and the body behind it form one cluster 0.5-0.66 m wide. A
   // cluster wider than a hand is searched on its fronts (ClusterParams::crop_extent,
   // crop_radius, crop_geodesic): the points around its point nearest the camera, and around
