@@ -48,11 +48,15 @@ int main(int argc, char** argv) {
   RunStats stats;
   Input in;
   const auto start = std::chrono::steady_clock::now();
+  bool viewed = false;  // the last frame gave the fit its image
   while (!g_stop && (o.max_frames < 0 || stats.frames < o.max_frames) && src->next(in)) {
     if (in.width > 0) {
       const io::Intrinsics k = src->intrinsics();
       est->set_view(handpose::FitView{k.fx, k.fy, k.cx, k.cy, in.width, in.height});
+    } else if (viewed) {
+      est->set_view(std::nullopt);  // an unorganised cloud after an image: no stale view
     }
+    viewed = in.width > 0;
     // A source without time stamps (files) is taken as frames 1/30 s apart.
     const handpose::FrameResult& r =
         in.stamp_s ? est->process(in.points, *in.stamp_s) : est->process(in.points);
