@@ -2,7 +2,8 @@
 // Copyright (c) 2026 the handpose authors
 //
 // The whole frame through HandPoseEstimator::process (issue #5): a VGA Kinect v1 frame of
-// the `static` sequence (wall, open hand and forearm at 1.8 m), palm / gun / fist templates.
+// the `static` sequence (wall, open hand and forearm at 1.8 m), palm / gun / fist templates,
+// or the ten gestures finger states name (the tracking frame's cost should not grow with them).
 // See benchmarks/README.md.
 #include <benchmark/benchmark.h>
 
@@ -18,7 +19,8 @@ namespace {
 namespace hs = handpose::synth;
 
 struct Data {
-  handpose::TemplateSet templates;
+  handpose::TemplateSet templates;                   // palm, gun, fist
+  handpose::TemplateSet named;                       // every gesture with a finger-state rule
   std::vector<std::vector<Eigen::Vector3f>> frames;  // frames 0..19 of static, seed 1
 };
 
@@ -28,6 +30,10 @@ const Data& data() {
     const auto all = hs::make_templates();
     for (const char* n : {"palm", "gun", "fist"})
       out.templates.add(all.at(n));
+    for (const auto& t : all.templates) {
+      if (t.kind == handpose::TemplateKind::gesture && handpose::has_gesture_rule(t.name))
+        out.named.add(t);
+    }
     const auto seq = hs::make_sequence("static", {.seed = 1});
     for (std::size_t i = 0; i < 20; ++i)
       out.frames.push_back(seq.render(i).points);
@@ -47,11 +53,13 @@ handpose::EstimatorParams params(int threads) {
 
 // A tracking frame: the estimator has found the hand already (the first frame's search and
 // the searches that confirm it on the next FollowParams::confirm_searches frames are done);
-// each iteration processes the next frame, cycling, as a live stream does.
+// each iteration processes the next frame, cycling, as a live stream does. Arguments: the
+// threads; 3 (palm, gun, fist) or all the named gestures; FitStageParams::templates_by_fit.
 void BM_ProcessTrackingFrame(benchmark::State& state) {
   const auto& d = data();
-  const auto p = params(static_cast<int>(state.range(0)));
-  handpose::HandPoseEstimator est(d.templates, p);
+  auto p = params(static_cast<int>(state.range(0)));
+  p.matcher.fit.templates_by_fit = state.range(2) != 0;
+  handpose::HandPoseEstimator est(state.range(1) == 3 ? d.templates : d.named, p);
   const auto warm = static_cast<std::size_t>(1 + p.matcher.follow.confirm_searches);
   for (std::size_t k = 0; k < warm; ++k)
     (void)est.process(d.frames[k]);
@@ -70,8 +78,15 @@ void BM_ProcessTrackingFrame(benchmark::State& state) {
   state.counters["planes_ms"] = sum.planes / static_cast<double>(n);
   state.counters["clusters_ms"] = sum.clusters / static_cast<double>(n);
   state.counters["matching_ms"] = sum.matching / static_cast<double>(n);
+  state.counters["templates"] = static_cast<double>(est.matcher().templates().size());
 }
-BENCHMARK(BM_ProcessTrackingFrame)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ProcessTrackingFrame)
+    ->Args({1, 3, 1})
+    ->Args({1, 10, 1})
+    ->Args({1, 3, 0})
+    ->Args({1, 10, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // The first, initialising frame: stochastic ICP of the three templates.
 void BM_ProcessFirstFrame(benchmark::State& state) {

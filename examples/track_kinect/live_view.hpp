@@ -4,6 +4,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -60,8 +61,11 @@ inline std::string live_view(const std::string& what, long frame, long total, do
       std::string bar;
       for (int k = 0; k < full; ++k)
         bar += k < n ? "\u2588" : "\u00b7";
-      std::snprintf(buf, sizeof buf, "  %-14s %s %5.3f  %5.1f mm%s\n", c.template_name.c_str(),
-                    bar.c_str(), c.probability, c.rmse * 1e3,
+      char rmse[16] = "   no fit";  // failed, or not run this frame (templates_by_fit)
+      if (std::isfinite(c.rmse))
+        std::snprintf(rmse, sizeof rmse, "%5.1f mm", c.rmse * 1e3);
+      std::snprintf(buf, sizeof buf, "  %-14s %s %5.3f  %s%s\n", c.template_name.c_str(),
+                    bar.c_str(), c.probability, rmse,
                     c.template_name == t.matched_template ? "  <" : "");
       s += buf;
     }

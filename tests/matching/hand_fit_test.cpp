@@ -81,6 +81,52 @@ TEST_CASE("the hand track carries its fitted hand: keypoints, the gesture as its
   }
 }
 
+TEST_CASE("a tracked fitted hand registers its own template and its gesture's, not them all",
+          "[matching][fit]") {
+  static const TemplateSet all = hs::make_templates();
+  TemplateSet named;  // the ten gestures finger states name
+  for (const auto& t : all.templates) {
+    if (t.kind == TemplateKind::gesture && has_gesture_rule(t.name))
+      named.add(t);
+  }
+  REQUIRE(named.size() == 10);
+  auto p = gesture_params();
+  HandPoseEstimator by_fit(named, p);
+  p.matcher.fit.templates_by_fit = false;
+  HandPoseEstimator every(named, p);
+  const auto seq = hs::make_sequence("static", {.seed = 1});
+  const auto run = [](const Track& t) {
+    return std::count_if(t.candidates.begin(), t.candidates.end(),
+                         [](const Candidate& c) { return std::isfinite(c.score); });
+  };
+  int tracked = 0;
+  for (std::size_t i = 0; i < 12; ++i) {
+    const auto cloud = seq.render(i).points;
+    const FrameResult& ra = by_fit.process(cloud);
+    const Track* a = ra.track("hand");
+    const Track* b = every.process(cloud).track("hand");
+    REQUIRE(a != nullptr);
+    REQUIRE(b != nullptr);
+    REQUIRE(a->hand.has_value());
+    CHECK(a->candidates.size() == 10);  // the others stand at the pose, not run
+    CHECK(a->template_name == "palm");
+    CHECK(b->template_name == "palm");
+    // After the first search's confirmations (full searches of every template).
+    const auto confirmed = static_cast<std::size_t>(1 + p.matcher.follow.confirm_searches);
+    if (ra.state == TrackState::tracking && i >= confirmed) {
+      ++tracked;
+      CHECK(run(*a) >= 1);
+      CHECK(run(*a) <= 2);
+      CHECK(run(*b) == 10);
+      const auto best = std::min_element(
+          a->candidates.begin(), a->candidates.end(),
+          [](const Candidate& x, const Candidate& y) { return x.score < y.score; });
+      CHECK(best->template_name == a->matched_template);
+    }
+  }
+  CHECK(tracked >= 8);
+}
+
 TEST_CASE("a smaller left hand: its handedness found, its scale settling and changing slowly",
           "[matching][fit]") {
   HandDimensions dims;

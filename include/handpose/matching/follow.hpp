@@ -50,6 +50,13 @@ struct FollowParams {
   }
 };
 
+/// The templates a running track's frame registers by ICP (FitStageParams::templates_by_fit).
+struct TrackingTemplates {
+  static constexpr std::size_t none = static_cast<std::size_t>(-1);
+  bool all = true;          ///< every template of the track; false: its reported one and `also`
+  std::size_t also = none;  ///< a template index (the fitted hand's gesture), or none
+};
+
 /// The track of `role` that reports template `pick` of the candidates `cs` on cluster id
 /// `cluster_id`.
 [[nodiscard]] inline Track make_track(const char* role, const CandidateSet& cs, std::size_t pick,
@@ -72,10 +79,11 @@ struct FollowParams {
 class Follower {
  public:
   /// The frame's clusters, searches and loss test; its time stamp `stamp_s` [s]; `scratch`
-  /// the label's buffer, kept from frame to frame.
+  /// the label's buffer, kept from frame to frame; `tracking` the templates a running
+  /// track's ICP registers (searches and rechecks run them all).
   Follower(const FollowParams& follow, const LabelParams& label, const RecheckParams& recheck,
            FrameClusters& clusters, const Searcher& search, const LossTest& loss, double stamp_s,
-           std::vector<double>& scratch)
+           std::vector<double>& scratch, TrackingTemplates tracking = {})
       : p_(follow),
         label_(label),
         recheck_(recheck),
@@ -83,7 +91,8 @@ class Follower {
         search_(search),
         loss_(loss),
         stamp_s_(stamp_s),
-        scores_(scratch) {}
+        scores_(scratch),
+        tracking_(tracking) {}
 
   /// [s] the frame's time stamp
   [[nodiscard]] double stamp_s() const noexcept { return stamp_s_; }
@@ -139,14 +148,28 @@ class Follower {
     return clusters_.nearest(pred * pt.centroid, reach, avoid);
   }
 
-  // ICP of every template from the prediction; a fit that slides (along a forearm, say) gains
-  // speed, which a constant-velocity start carries on, so a fast prediction also starts from
-  // the last pose, and the better fit wins.
+  // ICP of the frame's templates from the prediction; of every template, as without the fit,
+  // when those fit worse than the track's level (RecheckParams::ratio: a gesture changing).
   [[nodiscard]] CandidateSet track_from(const TrackMemory& m, const Eigen::Isometry3d& pred,
                                         std::span<const std::size_t> tpls, int k) const {
-    CandidateSet cs = search_.track_all(tpls, k, pred);
+    const auto some = [&](std::size_t t) {
+      return tracking_.all || t == m.tpl || t == tracking_.also;
+    };
+    CandidateSet cs = track_each(m, pred, tpls, k, some);
+    if (!tracking_.all && m.level > 0.0 && !(cs.best_fit().score <= recheck_.ratio * m.level))
+      cs = track_each(m, pred, tpls, k, [](std::size_t) { return true; });
+    return cs;
+  }
+
+  // A fit that slides (along a forearm, say) gains speed, which a constant-velocity start
+  // carries on, so a fast prediction also starts from the last pose, and the better fit wins.
+  template <class Pick>
+  [[nodiscard]] CandidateSet track_each(const TrackMemory& m, const Eigen::Isometry3d& pred,
+                                        std::span<const std::size_t> tpls, int k,
+                                        Pick&& run) const {
+    CandidateSet cs = search_.track_some(tpls, k, pred, run);
     if ((pred.translation() - m.T.translation()).norm() > p_.second_start_step)
-      cs.keep_better(search_.track_all(tpls, k, m.T));
+      cs.keep_better(search_.track_some(tpls, k, m.T, run));
     return cs;
   }
 
@@ -228,6 +251,7 @@ class Follower {
   const LossTest& loss_;
   double stamp_s_;
   std::vector<double>& scores_;
+  TrackingTemplates tracking_;
 };
 
 /// What a frame's trackers work with: the set, the frame's clusters, its searches, the loss

@@ -61,6 +61,11 @@ struct FitStageParams {
   double min_inlier_share = 0.9;
   /// Frames after a search that found no hand before a new track is searched for.
   int retry_frames = 15;
+  /// Where the fitted gesture names the hand track (LabelSource::fitted), a tracking frame
+  /// registers only the track's template and the fitted gesture's by ICP, so its cost does
+  /// not grow with the gestures named; searches, confirmations and rechecks run them all.
+  /// false: every template on every frame, as the paper has it.
+  bool templates_by_fit = true;
 
   /// @throws std::invalid_argument naming the field out of its domain
   void validate() const {
@@ -162,6 +167,12 @@ class HandFitStage {
   }
 
   [[nodiscard]] const FitStageParams& params() const noexcept { return p_; }
+
+  /// The gesture the carried fit reports (after the hysteresis), or null when no fit is
+  /// carried: the next frame's fit searches.
+  [[nodiscard]] const std::string* carried_gesture() const noexcept {
+    return last_ ? &label_ : nullptr;
+  }
 
   /// The camera image the next clouds come from (FitStageParams::view), or none.
   /// @throws std::invalid_argument for an invalid view (FitView::validate)

@@ -101,7 +101,8 @@ class PoseMatcher {
     const Searcher search(p_.search, {frame_, p_.seed, p_.num_threads, grasping_}, scorer_,
                           clusters_, icp_workspace_);
     const LossTest loss(p_.loss, !grasping_, set_);
-    Follower follower(follow_, p_.label, recheck_, clusters_, search, loss, stamp_s, scores_);
+    Follower follower(follow_, p_.label, recheck_, clusters_, search, loss, stamp_s, scores_,
+                      tracking_templates());
     MatchFrame frame{set_, clusters_, search, loss, follower, follow_.predict, stamp_s};
     std::visit([&](auto& t) { t.update(frame, out); }, tracker_);
     fit_hand(cloud, indices, c, out);
@@ -163,6 +164,17 @@ class PoseMatcher {
     out.tracks.clear();
     out.state = TrackState::empty;
     quiet_until_ = frame_ + 1 + p_.fit.retry_frames;
+  }
+
+  // The templates a running hand track registers (FitStageParams::templates_by_fit): its
+  // own and the carried fit's gesture's, when the fit names the track.
+  [[nodiscard]] TrackingTemplates tracking_templates() const {
+    const std::string* g = fit_.carried_gesture();
+    if (!report_fitted_ || !p_.fit.templates_by_fit || g == nullptr)
+      return {};
+    const Template* t = set_.find(*g);
+    return {false, t == nullptr ? TrackingTemplates::none
+                                : static_cast<std::size_t>(t - set_.templates.data())};
   }
 
   // Whether the fitted gesture names the hand track: for gestures (Algorithm 2), when asked,

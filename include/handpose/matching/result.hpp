@@ -77,7 +77,9 @@ struct Track {
   double rmse = std::numeric_limits<double>::infinity();   ///< [m] the chosen template's
   double score = std::numeric_limits<double>::infinity();  ///< [m] the chosen template's
   double fitness = 0.0;                                    ///< the chosen template's
-  std::vector<Candidate> candidates;                       ///< every template tried this frame
+  /// Every template of the track's set; one not run this frame (a tracked fitted hand,
+  /// FitStageParams::templates_by_fit) has no fit: an infinite score, probability about 0.
+  std::vector<Candidate> candidates;
   int cluster = -1;                ///< the cluster (Clustering id) it was matched to
   std::optional<FittedHand> hand;  ///< the fitted hand (the hand track, when fitted)
 };

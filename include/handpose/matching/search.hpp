@@ -145,6 +145,13 @@ class Searcher {
                                        const Eigen::Isometry3d& from) const {
     return each(tpls, [&](std::size_t t) { return track(t, k, from); });
   }
+  /// `track` of the templates of `tpls` that `run(t)` names; the others are not run this
+  /// frame and stand at `from` with no fit (an infinite score, probability about 0).
+  template <class Pick>
+  [[nodiscard]] CandidateSet track_some(std::span<const std::size_t> tpls, int k,
+                                        const Eigen::Isometry3d& from, Pick&& run) const {
+    return each(tpls, [&](std::size_t t) { return run(t) ? track(t, k, from) : not_run(t, from); });
+  }
   /// `search` of every template of `tpls`.
   [[nodiscard]] CandidateSet search_all(std::span<const std::size_t> tpls, int k) const {
     return each(tpls, [&](std::size_t t) { return search(t, k); });
@@ -164,6 +171,13 @@ class Searcher {
     sp.seed = search_seed(run_.seed, run_.frame, tpl, salt);
     sp.num_threads = run_.num_threads;
     return sp;
+  }
+
+  [[nodiscard]] Candidate not_run(std::size_t tpl, const Eigen::Isometry3d& at) const {
+    Candidate c;
+    c.template_name = scorer_[tpl].source->name;
+    c.T_camera_model = at;
+    return c;
   }
 
   [[nodiscard]] Candidate polished(std::size_t tpl, int k, const IcpResult& r) const {
