@@ -38,9 +38,12 @@ std::vector<handpose::HandPose> poses(std::initializer_list<const char*> names) 
   return out;
 }
 
+// The argument: HandFitParams::screen_iterations (1, the default; 0: no screen).
 void search(benchmark::State& state, const std::vector<handpose::HandPose>& from) {
   const Frame& f = static_frame();
-  handpose::HandFitter fitter;
+  handpose::HandFitParams p;
+  p.screen_iterations = static_cast<int>(state.range(0));
+  handpose::HandFitter fitter(handpose::HandModel{}, p);
   handpose::HandFit fit;
   for (auto _ : state) {
     fit = fitter.search(f.frame.points, f.hand, from);
@@ -54,14 +57,14 @@ void search(benchmark::State& state, const std::vector<handpose::HandPose>& from
 void BM_HandSearch3(benchmark::State& state) {
   search(state, poses({"palm", "fist", "gun"}));
 }
-BENCHMARK(BM_HandSearch3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HandSearch3)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
 // The same with ten named gestures.
 void BM_HandSearch10(benchmark::State& state) {
   search(state, poses({"palm", "fist", "gun", "pointing", "victory", "thumbs_up", "ok", "pinch",
                        "count_3", "count_4"}));
 }
-BENCHMARK(BM_HandSearch10)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HandSearch10)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
 // Tracking: tracking_iterations (8) from the last frame's fit, with the temporal prior.
 void BM_HandTrack(benchmark::State& state) {

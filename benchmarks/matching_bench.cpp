@@ -3,7 +3,8 @@
 //
 // The whole frame through HandPoseEstimator::process (issue #5): a VGA Kinect v1 frame of
 // the `static` sequence (wall, open hand and forearm at 1.8 m), palm / gun / fist templates,
-// or the ten gestures finger states name (the tracking frame's cost should not grow with them).
+// or the ten gestures finger states name (the tracking frame's cost should not grow with them),
+// or every gesture template (the first frame).
 // See benchmarks/README.md.
 #include <benchmark/benchmark.h>
 
@@ -21,6 +22,7 @@ namespace hs = handpose::synth;
 struct Data {
   handpose::TemplateSet templates;                   // palm, gun, fist
   handpose::TemplateSet named;                       // every gesture with a finger-state rule
+  handpose::TemplateSet gestures;                    // every gesture template (15)
   std::vector<std::vector<Eigen::Vector3f>> frames;  // frames 0..19 of static, seed 1
 };
 
@@ -31,7 +33,10 @@ const Data& data() {
     for (const char* n : {"palm", "gun", "fist"})
       out.templates.add(all.at(n));
     for (const auto& t : all.templates) {
-      if (t.kind == handpose::TemplateKind::gesture && handpose::has_gesture_rule(t.name))
+      if (t.kind != handpose::TemplateKind::gesture)
+        continue;
+      out.gestures.add(t);
+      if (handpose::has_gesture_rule(t.name))
         out.named.add(t);
     }
     const auto seq = hs::make_sequence("static", {.seed = 1});
@@ -88,17 +93,34 @@ BENCHMARK(BM_ProcessTrackingFrame)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-// The first, initialising frame: stochastic ICP of the three templates.
+// The first, initialising frame: stochastic ICP of the templates, then the fit's search of
+// both hands from every template's named pose. Arguments: the threads; 3 (palm, gun, fist) or
+// every gesture template (15); the fit's screen (HandFitParams::screen_iterations 1, the
+// default) or none (0: every start runs the whole rigid fit).
 void BM_ProcessFirstFrame(benchmark::State& state) {
   const auto& d = data();
-  handpose::HandPoseEstimator est(d.templates, params(static_cast<int>(state.range(0))));
+  auto p = params(static_cast<int>(state.range(0)));
+  p.matcher.fit.fit.screen_iterations = static_cast<int>(state.range(2));
+  handpose::HandPoseEstimator est(state.range(1) == 3 ? d.templates : d.gestures, p);
+  handpose::StageTimings sum;
+  std::int64_t n = 0;
   for (auto _ : state) {
     est.reset();
     const auto& r = est.process(d.frames[0]);
     benchmark::DoNotOptimize(r.tracks.data());
+    sum.matching += r.timings_ms.matching;
+    ++n;
   }
+  state.counters["matching_ms"] = sum.matching / static_cast<double>(n);
 }
-BENCHMARK(BM_ProcessFirstFrame)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ProcessFirstFrame)
+    ->Args({1, 3, 1})
+    ->Args({2, 3, 1})
+    ->Args({2, 3, 0})
+    ->Args({2, 15, 1})
+    ->Args({2, 15, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -174,14 +174,19 @@ TEST_CASE("HandFitter::search finds the hand from the cluster's shape alone", "[
   std::vector<HandPose> poses;
   for (const char* n : {"palm", "fist", "gun"})
     poses.push_back(HandPose::named(n));
-  HandFitter fitter(model);
-  for (const char* name : {"palm", "fist"}) {
-    const Rendered r = render(model, HandPose::named(name), view(0.7));
-    const HandFit fit = fitter.search(r.points, r.indices, poses);
-    REQUIRE(fit.ok());
-    INFO(name);
-    CHECK(median_error(fit, model, HandPose::named(name), view(0.7)) < 0.01);
-    CHECK(handpose::gesture_of(handpose::finger_states(model, fit.pose)) == name);
+  // With the screen (the default: most starts stop after one rigid iteration) and without.
+  handpose::HandFitParams unscreened;
+  unscreened.screen_iterations = 0;
+  for (const auto& params : {handpose::HandFitParams{}, unscreened}) {
+    HandFitter fitter(model, params);
+    for (const char* name : {"palm", "fist"}) {
+      const Rendered r = render(model, HandPose::named(name), view(0.7));
+      const HandFit fit = fitter.search(r.points, r.indices, poses);
+      REQUIRE(fit.ok());
+      INFO(name << ", screen_iterations " << params.screen_iterations);
+      CHECK(median_error(fit, model, HandPose::named(name), view(0.7)) < 0.01);
+      CHECK(handpose::gesture_of(handpose::finger_states(model, fit.pose)) == name);
+    }
   }
 }
 
@@ -236,6 +241,8 @@ TEST_CASE("HandFitter: deterministic, within the limits, statuses and bad parame
   bad([](auto& p) { p.min_scale = 1.1; }, "min_scale");
   bad([](auto& p) { p.max_scale = std::numeric_limits<double>::infinity(); }, "max_scale");
   bad([](auto& p) { p.search_keep = 0; }, "search_keep");
+  bad([](auto& p) { p.screen_iterations = -1; }, "screen_iterations");
+  bad([](auto& p) { p.screen_keep = p.search_keep - 1; }, "screen_keep");
 }
 
 TEST_CASE("Gestures from finger states: every named gesture reads as itself", "[fitting]") {

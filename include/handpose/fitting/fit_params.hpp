@@ -63,12 +63,16 @@ struct HandFitParams {
   /// that the camera cannot see.
   double dip_coupling = 4e-5;
   std::size_t min_points = 30;  ///< fewer finite data points: Status::too_few_points
-  /// A search (HandFitter::search) runs every start this many iterations, then the best
-  /// `search_keep` on to `iterations`.
-  int search_iterations = 6;
   /// [px] data this near the view's border is where the arm leaves the image (FitView).
   double border_px = 2.0;
-  std::size_t search_keep = 3;
+  /// A search (HandFitter::search) fits every start rigidly (pose, translation, scale) for
+  /// `screen_iterations`; the best `screen_keep` go on to `search_iterations` in all, and the
+  /// best `search_keep` of those to `iterations` with every angle free. screen_iterations 0:
+  /// no screen, every start runs the whole rigid fit.
+  int search_iterations = 6;
+  int screen_iterations = 1;
+  std::size_t screen_keep = 24;
+  std::size_t search_keep = 4;
 
   void validate() const {
     const auto bad = [](const char* field, const char* why) {
@@ -96,6 +100,8 @@ struct HandFitParams {
       bad("border_px", "must be > 0 and finite");
     if (search_iterations < 1 || search_keep < 1)
       bad("search_iterations and search_keep", "must be >= 1");
+    if (screen_iterations < 0 || screen_keep < search_keep)
+      bad("screen_iterations and screen_keep", "must be >= 0 and >= search_keep");
     if (min_points < 8)
       bad("min_points", "must be >= 8");
   }

@@ -98,8 +98,9 @@ class HandFitter {
   }
   /// Searches for the hand in the points from nothing but their shape: every pose of `poses`
   /// placed by search_starts() (and the `extra` starts, a template's rigid pose for example)
-  /// is fitted rigidly (pose, translation, scale) for search_iterations; the best search_keep
-  /// are then fitted whole for `iterations`; the best is kept.
+  /// is fitted rigidly (pose, translation, scale) for screen_iterations, the best screen_keep
+  /// on to search_iterations; the best search_keep of those are then fitted whole for
+  /// `iterations`; the lowest energy is kept.
   template <point_cloud Cloud>
   [[nodiscard]] HandFit search(const Cloud& cloud, std::span<const std::uint32_t> indices,
                                std::span<const HandPose> poses,
@@ -108,17 +109,26 @@ class HandFitter {
     search_starts(e_.data(), e_.model(), poses, starts_, e_.arm_exit());
     starts_.insert(starts_.end(), extra.begin(), extra.end());
     coarse_.clear();
-    for (const HandFitStart& s : starts_)
-      coarse_.push_back(fit_gathered(s, nullptr, params().search_iterations, true));
-    // The lowest energies first; a stable order keeps the first of equals. The order is
-    // sorted, not the fits: stable_sort's buffer comes from plain new, which need not align
-    // a fit's Eigen members as AVX wants.
-    order_.resize(coarse_.size());
-    for (std::size_t k = 0; k < order_.size(); ++k)
-      order_[k] = k;
-    std::stable_sort(order_.begin(), order_.end(), [&](std::size_t i, std::size_t j) {
-      return coarse_[i].ok() && (!coarse_[j].ok() || coarse_[i].energy < coarse_[j].energy);
-    });
+    // A screen only where it has starts to drop.
+    const int rigid = params().search_iterations;
+    const int screen = params().screen_iterations > 0 && starts_.size() > params().screen_keep
+                           ? std::min(params().screen_iterations, rigid)
+                           : rigid;
+    damping_.assign(starts_.size(), params().damping);
+    for (std::size_t k = 0; k < starts_.size(); ++k)
+      coarse_.push_back(fit_gathered(starts_[k], nullptr, screen, true, &damping_[k]));
+    rank_coarse(coarse_.size());
+    // One rigid step already tells the starts far from the hand: only the best go on, each
+    // where it stopped (its damping too), as if it had never paused.
+    if (screen < rigid) {
+      const std::size_t keep = params().screen_keep;
+      for (std::size_t k = 0; k < keep; ++k) {
+        HandFit& c = coarse_[order_[k]];
+        if (c.ok())
+          c = fit_gathered(c.start(), nullptr, rigid - screen, true, &damping_[order_[k]]);
+      }
+      rank_coarse(keep);
+    }
     HandFit best;
     if (!coarse_.empty())
       best.status = coarse_[order_.front()].status;
@@ -158,6 +168,23 @@ class HandFitter {
   }
 
  private:
+  /// order_ becomes the first `n` entries of the current order_ (all of coarse_ when n is
+  /// its size) by energy, the lowest first; failed fits last, a stable order keeps the first
+  /// of equals. The order is sorted, not the fits: stable_sort's buffer comes from plain new,
+  /// which need not align a fit's Eigen members as AVX wants.
+  void rank_coarse(std::size_t n) {
+    if (n == coarse_.size()) {
+      order_.resize(coarse_.size());
+      for (std::size_t k = 0; k < order_.size(); ++k)
+        order_[k] = k;
+    } else {
+      order_.resize(n);
+    }
+    std::stable_sort(order_.begin(), order_.end(), [&](std::size_t i, std::size_t j) {
+      return coarse_[i].ok() && (!coarse_[j].ok() || coarse_[i].energy < coarse_[j].energy);
+    });
+  }
+
   /// The damped Gauss-Newton step from the accepted state's normal equations.
   /// With `rigid`, only the rotation, translation and scale move (the angles held).
   [[nodiscard]] FitVector step(double damping, bool rigid) const {
@@ -191,8 +218,9 @@ class HandFitter {
   /// Levenberg-Marquardt from `start`: a step that lowers the energy (with the temporal
   /// prior) is taken and the damping eased; one that does not is refused and the damping
   /// raised. The correspondences are those of the state each energy is measured at.
+  /// `damping_io`: where the damping starts (params().damping when null), and where it ended.
   HandFit fit_gathered(const HandFitStart& start, const HandFit* previous, int iterations,
-                       bool rigid = false) {
+                       bool rigid = false, double* damping_io = nullptr) {
     HandFit best;
     best.handedness = e_.model().handedness();
     if (e_.data().size() < std::min(params().min_points, params().max_points))
@@ -214,7 +242,7 @@ class HandFitter {
     double energy = e_.normal_equations(prior);
     double objective = energy + e_.stats().temporal + e_.stats().prior;
     accept(best, energy, 0);
-    double damping = params().damping;
+    double damping = damping_io != nullptr ? *damping_io : params().damping;
     for (int it = 1; it <= iterations; ++it) {
       Eigen::Matrix3d R2 = R;
       Eigen::Vector3d t2 = t;
@@ -236,6 +264,8 @@ class HandFitter {
         damping = std::min(damping * 4.0, 1e7);
       }
     }
+    if (damping_io != nullptr)
+      *damping_io = damping;
     return best;
   }
 
@@ -263,6 +293,7 @@ class HandFitter {
   std::vector<HandFitStart> starts_;
   std::vector<HandFit> coarse_;
   std::vector<std::size_t> order_;  // coarse_ by energy
+  std::vector<double> damping_;     // per start of a search: its damping where it paused
   Eigen::Matrix<double, fit_param_count, fit_param_count> H_accepted_;
   FitVector g_accepted_;
 };
