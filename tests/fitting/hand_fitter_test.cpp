@@ -174,16 +174,20 @@ TEST_CASE("HandFitter::search finds the hand from the cluster's shape alone", "[
   std::vector<HandPose> poses;
   for (const char* n : {"palm", "fist", "gun"})
     poses.push_back(HandPose::named(n));
-  // With the screen (the default: most starts stop after one rigid iteration) and without.
+  // With a screen that drops most starts after one rigid iteration (the 3 poses give at most
+  // 24 starts, which the default screen_keep would keep every one of) and without a screen.
+  handpose::HandFitParams screened;
+  screened.screen_keep = screened.search_keep;
   handpose::HandFitParams unscreened;
   unscreened.screen_iterations = 0;
-  for (const auto& params : {handpose::HandFitParams{}, unscreened}) {
+  for (const auto& params : {screened, unscreened}) {
     HandFitter fitter(model, params);
     for (const char* name : {"palm", "fist"}) {
       const Rendered r = render(model, HandPose::named(name), view(0.7));
       const HandFit fit = fitter.search(r.points, r.indices, poses);
       REQUIRE(fit.ok());
-      INFO(name << ", screen_iterations " << params.screen_iterations);
+      INFO(name << ", screen_iterations " << params.screen_iterations << ", screen_keep "
+                << params.screen_keep);
       CHECK(median_error(fit, model, HandPose::named(name), view(0.7)) < 0.01);
       CHECK(handpose::gesture_of(handpose::finger_states(model, fit.pose)) == name);
     }
