@@ -2,7 +2,9 @@
 // The whole pipeline on real sensor frames (../shared/data/real, see SOURCES.md), with the
 // built-in synthetic templates.
 #include <algorithm>
+#include <fstream>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -55,6 +57,74 @@ TEST_CASE("the NYU Kinect frame of an open hand held before the body is a palm",
   CHECK(c.z() > 0.70);
   CHECK(c.z() < 0.85);
   CHECK(hand->rmse < 0.008);
+}
+
+namespace {
+
+// NYU test frame 1's 14 labelled joints (nyu_test_groundtruth_label.txt line 1: u, v [px],
+// d [mm] each), in the camera frame with y down [m] (SOURCES.md: the decoding and intrinsics).
+std::vector<Eigen::Vector3d> nyu_frame1_joints() {
+  std::ifstream in(ht::real_data("nyu_hand/nyu_test_groundtruth_label.txt"));
+  REQUIRE(in.good());
+  std::vector<Eigen::Vector3d> joints;
+  for (int j = 0; j < 14; ++j) {
+    double u = 0.0, v = 0.0, d = 0.0;
+    REQUIRE(in >> u >> v >> d);
+    const double z = d / 1000.0;
+    joints.emplace_back((u - 320.0) * z / 588.036865, (v - 240.0) * z / 587.075073, z);
+  }
+  return joints;
+}
+
+// The fitted keypoint standing for NYU joint j, in the community's reading of the 14 (pinky,
+// ring, middle, index: tip, mid; thumb tip, mid, root; two wrist points; the palm's centre):
+// mid = PIP, thumb mid / root = IP / MCP, both wrist points = the wrist, the palm's centre =
+// halfway from the wrist to the middle MCP.
+Eigen::Vector3d nyu_joint(const handpose::HandFit& fit, int j) {
+  static constexpr const char* order[11] = {"little_tip", "little_pip", "ring_tip",  "ring_pip",
+                                            "middle_tip", "middle_pip", "index_tip", "index_pip",
+                                            "thumb_tip",  "thumb_ip",   "thumb_mcp"};
+  const auto at = [&](std::string_view name) {
+    const auto& names = handpose::keypoint_names();
+    const auto k = std::find(names.begin(), names.end(), name) - names.begin();
+    REQUIRE(k < handpose::keypoint_count);
+    return fit.keypoints[static_cast<std::size_t>(k)];
+  };
+  if (j < 11)
+    return at(order[j]);
+  if (j < 13)
+    return at("wrist");
+  return 0.5 * (at("wrist") + at("middle_mcp"));
+}
+
+}  // namespace
+
+TEST_CASE("the NYU frame's fitted hand lies on its labelled joints", "[matching][real][fit]") {
+  io::DepthParams dp;
+  dp.encoding = io::DepthEncoding::nyu;
+  dp.intrinsics = {588.036865, 587.075073, 320.0, 240.0};
+  dp.max_depth = 2.0;
+  const auto cloud =
+      io::depth_to_cloud(io::read_png(ht::real_data("nyu_hand/depth_1_0000001.png")), dp);
+  handpose::EstimatorParams ep;
+  ep.planes.max_planes = 0;
+  ep.matcher.seed = 1;
+  handpose::HandPoseEstimator est(paper_gestures(), ep);
+  const handpose::Track* hand = est.process(cloud.points).track("hand");
+  REQUIRE(hand != nullptr);
+  REQUIRE(hand->hand.has_value());
+  CHECK(hand->hand->gesture == "palm");
+  const auto truth = nyu_frame1_joints();
+  double tips = 0.0, all = 0.0;
+  for (int j = 0; j < 14; ++j) {
+    const double e = (nyu_joint(hand->hand->fit, j) - truth[static_cast<std::size_t>(j)]).norm();
+    all += e;
+    if (j == 0 || j == 2 || j == 4 || j == 6 || j == 8)
+      tips += e;
+  }
+  // The bar: the five fingertips within 20 mm on average, the 14 joints within 25 mm.
+  CHECK(tips / 5.0 < 0.020);
+  CHECK(all / 14.0 < 0.025);
 }
 
 namespace {
