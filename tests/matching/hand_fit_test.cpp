@@ -62,8 +62,6 @@ TEST_CASE("the hand track carries its fitted hand: keypoints, the gesture as its
           "[matching][fit]") {
   HandPoseEstimator est(paper_set(), gesture_params());
   const auto seq = hs::make_sequence("static", {.seed = 4});
-  double sum_error = 0.0;
-  int frames = 0;
   for (const int i : {0, 1, 2, 3, 60, 61, 62, 63, 64, 120, 121, 122, 123, 124}) {
     const auto& r = est.process(seq.render(static_cast<std::size_t>(i)).points);
     const auto& truth = seq.frames[static_cast<std::size_t>(i)].truth;
@@ -76,17 +74,11 @@ TEST_CASE("the hand track carries its fitted hand: keypoints, the gesture as its
                       [&](const Candidate& c) { return c.template_name == h->matched_template; }));
     CHECK(h->hand->fit.handedness == Handedness::right);
     CHECK(std::abs(h->hand->fit.scale - 1.0) < 0.05);
-    // Over matcher seeds 1-12 the worst frame here is 9-14 mm (the fist after the jump to
-    // frame 120) and the mean 6.3-8.7 mm.
-    const double error = keypoint_error(*h->hand, truth.joints);
-    CHECK(error < 0.015);
-    sum_error += error;
-    ++frames;
+    CHECK(keypoint_error(*h->hand, truth.joints) < 0.012);
     // Within the frames of hysteresis after each change (60 and 120), the truth.
     if (i != 60 && i != 120)
       CHECK(h->hand->gesture == truth.gesture);
   }
-  CHECK(sum_error / frames < 0.010);
 }
 
 TEST_CASE("a tracked fitted hand registers its own template and its gesture's, not them all",

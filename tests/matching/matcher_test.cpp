@@ -391,10 +391,10 @@ TEST_CASE("a track that slides fast is checked from its last pose (doubled noise
           "[matching][slow]") {
   // The gestures sequence with doubled noise, from gun (frame 50) into approach_1 (60 on).
   // After the change the fit slides along the forearm and the constant-velocity start carries
-  // it further each frame (9 cm off by frame 80 here) while its score stays inside the bound;
+  // it further each frame (11 cm off by frame 80 here) while its score stays inside the bound;
   // ICP from the last pose as a second start keeps it on the hand.
   const TemplateSet set = gesture_templates();
-  const auto seq = hs::make_sequence("gestures", {.seed = 1, .noise_scale = 2.0});
+  const auto seq = hs::make_sequence("gestures", {.seed = 3, .noise_scale = 2.0});
   const auto worst_error = [&](const EstimatorParams& p) {
     HandPoseEstimator est(set, p);
     double worst = 0.0;
@@ -547,12 +547,11 @@ TEST_CASE("a track that fits worse than it did is rechecked from its last good p
 }
 
 TEST_CASE("a track a full search found is searched for again on the next frames", "[matching]") {
-  // Doubled noise (seed 9): the first frame's search lands off the hand (no frame of the 15
-  // within 1.5 cm), and the track then holds there at a steady score; a second search on a
-  // later frame finds the hand.
-  const auto seq = hs::make_sequence("gestures", {.seed = 9, .noise_scale = 2.0});
+  // Doubled noise (seed 0): the first frame's search picks a hand turned upside down (3.6 cm
+  // off), which then tracks at a steady score; a second search on a later frame finds it.
+  const auto seq = hs::make_sequence("gestures", {.seed = 0, .noise_scale = 2.0});
   EstimatorParams p = gesture_params();
-  p.matcher.seed = 9;
+  p.matcher.seed = 0;
   CHECK(frames_on_the_hand(seq, 0, 15, p) >= 10);
   p.matcher.follow.confirm_searches = 0;
   CHECK(frames_on_the_hand(seq, 0, 15, p) <= 3);

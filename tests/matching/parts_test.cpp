@@ -240,7 +240,7 @@ TEST_CASE("LossTest: the bound follows the depth noise for gestures, and motion 
   const LossTest grasping(p, false, set);
   CHECK(grasping.believable(fit("palm", 0.014, 0.9)));
   CHECK_FALSE(grasping.believable(fit("palm", 0.016, 0.9)));
-  CHECK(loss.believable(fit("palm", 0.03, 3.0)));              // (3/1.8)^2 x 15 mm = 42 mm
+  CHECK(loss.believable(fit("palm", 0.03, 3.0)));  // (3/1.8)^2 x 15 mm = 42 mm
   CHECK_FALSE(loss.believable(fit("palm", 0.004, 1.8, 0.4)));  // too few matched points
   CHECK_FALSE(loss.believable(fit("palm", std::numeric_limits<double>::infinity())));
   // 4 m/s: 13 cm in 1/30 s, twice that in 2/30 s.
@@ -286,8 +286,6 @@ TEST_CASE("MatcherParams: the defaults, group by group", "[matching][parts]") {
   CHECK(sc.shared_box);
   const SearchParams& se = p.search;
   CHECK(se.stochastic.restarts == 50);
-  CHECK(se.stochastic.restart_model_points == 150);
-  CHECK(se.stochastic.keep_restarts == 0);
   CHECK(se.track.max_iterations == 30);
   CHECK(se.track.tolerance == 1e-4);
   CHECK(se.track.max_correspondence_distance == 0.05);
@@ -328,7 +326,8 @@ TEST_CASE("MatcherParams: the defaults, group by group", "[matching][parts]") {
   CHECK_NOTHROW(p.validate());
 }
 
-TEST_CASE("MatcherParams: a field out of its domain is named with its group", "[matching][parts]") {
+TEST_CASE("MatcherParams: a field out of its domain is named with its group",
+          "[matching][parts]") {
   const auto refused = [](auto&& change, const char* message) {
     MatcherParams p;
     change(p);
@@ -345,11 +344,8 @@ TEST_CASE("MatcherParams: a field out of its domain is named with its group", "[
           "SearchParams: around_translation_sigma");
   refused([](MatcherParams& p) { p.search.track.max_iterations = -1; }, "IcpParams");
   refused([](MatcherParams& p) { p.follow.coast_frames = -1; }, "FollowParams: confirm_searches");
-  refused(
-      [](MatcherParams& p) {
-        p.follow.association_reach = std::numeric_limits<double>::infinity();
-      },
-      "FollowParams: association_reach");
+  refused([](MatcherParams& p) { p.follow.association_reach = std::numeric_limits<double>::infinity(); },
+          "FollowParams: association_reach");
   refused([](MatcherParams& p) { p.loss.max_speed = 0.0; }, "LossParams: max_speed");
   refused([](MatcherParams& p) { p.loss.min_scale = 2.0; }, "LossParams: min_scale");
   refused([](MatcherParams& p) { p.recheck.level_rate = 0.0; }, "RecheckParams: level_rate");

@@ -65,11 +65,7 @@ struct CandidateSet {
 
 /// The search policy's parameters.
 struct SearchParams {
-  /// The initialising search (paper: 50 x 10 + 30). Its restarts register 150 of the template's
-  /// points (a third of ScoreParams::model_points) rather than the library's 250: as many
-  /// poses are recovered, and the 15 gestures' first frame is a fifth faster
-  /// (benchmarks/README.md).
-  StochasticIcpParams stochastic{.restart_model_points = 150};
+  StochasticIcpParams stochastic{};  ///< the initialising search (paper: 50 x 10 + 30)
   /// The tracking ICP of a template from a pose (gestures, Algorithm 2).
   IcpParams track{.max_iterations = 30, .tolerance = 1e-4, .max_correspondence_distance = 0.05};
   /// The tracking ICP in a grasping scene (Algorithm 3), where the hand and the object hide
