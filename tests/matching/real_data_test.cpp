@@ -30,21 +30,32 @@ handpose::TemplateSet paper_gestures() {
   return set;
 }
 
+// NYU test frame 1 (SOURCES.md: the encoding and the dataset's intrinsics; 2 m is its clipped
+// background).
+io::DepthCloud nyu_frame1() {
+  io::DepthParams dp;
+  dp.encoding = io::DepthEncoding::nyu;
+  dp.intrinsics = {588.036865, 587.075073, 320.0, 240.0};
+  dp.max_depth = 2.0;
+  return io::depth_to_cloud(io::read_png(ht::real_data("nyu_hand/depth_1_0000001.png")), dp);
+}
+
+// No wall is in view there, so no plane is removed.
+handpose::EstimatorParams nyu_params() {
+  handpose::EstimatorParams ep;
+  ep.planes.max_planes = 0;
+  ep.matcher.seed = 1;
+  return ep;
+}
+
 }  // namespace
 
 TEST_CASE("the NYU Kinect frame of an open hand held before the body is a palm",
           "[matching][real]") {
   // No wall is in view (NYU clips its background at 2 m): with no plane to remove, the hand is
   // the cluster nearest the camera among the large ones, not the larger body behind it.
-  io::DepthParams dp;
-  dp.encoding = io::DepthEncoding::nyu;
-  dp.intrinsics = {588.036865, 587.075073, 320.0, 240.0};
-  dp.max_depth = 2.0;
-  const auto cloud =
-      io::depth_to_cloud(io::read_png(ht::real_data("nyu_hand/depth_1_0000001.png")), dp);
-  handpose::EstimatorParams ep;
-  ep.planes.max_planes = 0;
-  ep.matcher.seed = 1;
+  const auto cloud = nyu_frame1();
+  handpose::EstimatorParams ep = nyu_params();
   ep.matcher.num_threads = 2;
   handpose::HandPoseEstimator est(paper_gestures(), ep);
   const auto& r = est.process(cloud.points);
@@ -100,15 +111,8 @@ Eigen::Vector3d nyu_joint(const handpose::HandFit& fit, int j) {
 }  // namespace
 
 TEST_CASE("the NYU frame's fitted hand lies on its labelled joints", "[matching][real][fit]") {
-  io::DepthParams dp;
-  dp.encoding = io::DepthEncoding::nyu;
-  dp.intrinsics = {588.036865, 587.075073, 320.0, 240.0};
-  dp.max_depth = 2.0;
-  const auto cloud =
-      io::depth_to_cloud(io::read_png(ht::real_data("nyu_hand/depth_1_0000001.png")), dp);
-  handpose::EstimatorParams ep;
-  ep.planes.max_planes = 0;
-  ep.matcher.seed = 1;
+  const auto cloud = nyu_frame1();
+  handpose::EstimatorParams ep = nyu_params();
   handpose::HandPoseEstimator est(paper_gestures(), ep);
   const handpose::Track* hand = est.process(cloud.points).track("hand");
   REQUIRE(hand != nullptr);
