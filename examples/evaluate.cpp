@@ -152,7 +152,9 @@ void run_hand(const std::string& name, const handpose::HandDimensions& hand, con
         std::fprintf(stderr, " | %s %s %.1f mm rmse %.2f mm score %.2f mm fit %.2f", t.role.c_str(),
                      t.template_name.c_str(), mm, t.rmse * 1e3, t.score * 1e3, t.fitness);
         if (t.hand)
-          std::fprintf(stderr, " fitted %s scale %.2f", t.hand->gesture.c_str(), t.hand->fit.scale);
+          std::fprintf(stderr, " fitted %s %s scale %.2f keypoints %.1f mm",
+                       handpose::handedness_name(t.hand->fit.handedness), t.hand->gesture.c_str(),
+                       t.hand->fit.scale, hand ? r.keypoint_mm.back() : 0.0);
       }
       std::fprintf(stderr, "\n");
     }

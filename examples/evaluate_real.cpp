@@ -214,7 +214,7 @@ int main(int argc, char** argv) {
         out.score_mm = hand->score * 1e3;
         if (hand->hand) {
           const handpose::HandFit& fit = hand->hand->fit;
-          out.handedness = fit.handedness == handpose::Handedness::left ? "left" : "right";
+          out.handedness = handpose::handedness_name(fit.handedness);
           out.fingers = describe(hand->hand->fingers);
           out.scale = fit.scale;
           out.fit_rms_mm = fit.residuals.data_rms * 1e3;

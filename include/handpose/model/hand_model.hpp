@@ -22,6 +22,11 @@ namespace handpose {
 /// Which hand: a left hand is the mirrored right hand.
 enum class Handedness : int { right = 0, left = 1 };
 
+/// "right" or "left".
+[[nodiscard]] inline const char* handedness_name(Handedness h) noexcept {
+  return h == Handedness::left ? "left" : "right";
+}
+
 /// The number of keypoints of HandJoints::keypoints().
 inline constexpr int keypoint_count = 21;
 
