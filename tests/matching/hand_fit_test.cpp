@@ -143,6 +143,16 @@ TEST_CASE("a smaller left hand: its handedness found, its scale settling and cha
     REQUIRE(h->hand.has_value());
     left_frames += h->hand->fit.handedness == Handedness::left ? 1 : 0;
     CHECK(h->template_name == "gun");
+    // From the second frame the track registers the mirrored templates (the fit found a left
+    // hand): the template's pose is the hand's, not the right-handed one turned half round.
+    const Eigen::Isometry3d T_truth = Eigen::Translation3d(0.002 * static_cast<double>(i), 0.0, 1.8) *
+                                      Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()) *
+                                      Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY());
+    if (i > 0) {
+      CHECK(h->matched_template == "gun");
+      CHECK(Eigen::AngleAxisd(T_truth.linear().transpose() * h->T_camera_model.linear()).angle() <
+            0.2);
+    }
     CHECK(keypoint_error(*h->hand, f.truth[i]) < 0.012);
     const double s = h->hand->fit.scale;
     CHECK(std::abs(s - 0.88) < 0.06);
@@ -228,6 +238,10 @@ TEST_CASE("the fit's parameters are validated with the matcher's, naming the fie
                     Contains("FitStageParams: min_inlier_share"));
   CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.min_inlier_share = std::nan(""); }),
                     Contains("FitStageParams: min_inlier_share"));
+  CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.template_angle = 0.0; }),
+                    Contains("FitStageParams: template_angle"));
+  CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.template_distance = std::nan(""); }),
+                    Contains("FitStageParams: template_angle and template_distance"));
   CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.retry_frames = -1; }),
                     Contains("FitStageParams: retry_frames"));
   CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.fit.huber = -1.0; }),

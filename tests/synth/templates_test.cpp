@@ -294,3 +294,35 @@ TEST_CASE("sequences of a left hand: the mirrored hand in the same script", "[sy
     differ += lp[k].allFinite() != rp[k].allFinite() ? 1 : 0;
   CHECK(differ > 100);
 }
+
+TEST_CASE("mirrored templates: a left hand's from a right hand's, their poses rigid", "[synth]") {
+  const auto& set = templates();
+  const handpose::TemplateSet left = handpose::mirrored(set);
+  REQUIRE(left.size() == set.size());
+  const Eigen::Matrix3d M = Eigen::Vector3d(-1.0, 1.0, 1.0).asDiagonal();
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    const handpose::Template& r = set.templates[i];
+    const handpose::Template& l = left.templates[i];
+    INFO(r.name);
+    CHECK(l.name == r.name);
+    CHECK(l.kind == r.kind);
+    CHECK(l.object == r.object);
+    REQUIRE(l.cloud.size() == r.cloud.size());
+    CHECK(l.T_camera_model.linear().determinant() == Approx(1.0));
+    CHECK(l.T_model_object.linear().determinant() == Approx(1.0));
+    // Placed where it was seen, each point is the original's mirrored across the camera's
+    // y-z plane; the held object's pose is mirrored alike.
+    for (std::size_t k = 0; k < r.cloud.size(); k += 97) {
+      const Eigen::Vector3d want = M * (r.T_camera_model * r.cloud[k].cast<double>());
+      CHECK((l.T_camera_model * l.cloud[k].cast<double>() - want).norm() < 1e-6);
+    }
+    const Eigen::Vector3d o = (l.T_camera_model * l.T_model_object).translation();
+    CHECK((o - M * (r.T_camera_model * r.T_model_object).translation()).norm() < 1e-9);
+  }
+  // Twice mirrored is the set again.
+  const handpose::TemplateSet back = handpose::mirrored(left);
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    CHECK(back.templates[i].cloud == set.templates[i].cloud);
+    CHECK(back.templates[i].T_camera_model.isApprox(set.templates[i].T_camera_model));
+  }
+}

@@ -93,4 +93,28 @@ struct TemplateSet {
   [[nodiscard]] std::size_t size() const noexcept { return templates.size(); }
 };
 
+/// The set mirrored across each model frame's y-z plane (x -> -x), names kept: a left hand's
+/// templates from a right hand's. A mirrored template seen by the camera mirrored across its
+/// own y-z plane is where the original was, so the poses stay rigid: T -> M T M, M = diag(-1, 1, 1).
+[[nodiscard]] inline TemplateSet mirrored(const TemplateSet& set) {
+  const Eigen::Matrix3d M = Eigen::Vector3d(-1.0, 1.0, 1.0).asDiagonal();
+  const auto mirror = [&](const Eigen::Isometry3d& T) {
+    Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+    out.linear() = M * T.linear() * M;
+    out.translation() = M * T.translation();
+    return out;
+  };
+  TemplateSet out;
+  out.templates.reserve(set.templates.size());
+  for (const Template& t : set.templates) {
+    Template m = t;
+    for (auto& p : m.cloud)
+      p.x() = -p.x();
+    m.T_camera_model = mirror(t.T_camera_model);
+    m.T_model_object = mirror(t.T_model_object);
+    out.templates.push_back(std::move(m));
+  }
+  return out;
+}
+
 }  // namespace handpose

@@ -20,12 +20,22 @@
 
 namespace handpose {
 
+/// An active track started afresh at `T` with its template (an inactive one is left).
+inline void reseat(TrackMemory& m, const Eigen::Isometry3d& T, double stamp_s) {
+  if (m.active)
+    m.remember(m.tpl, T, false, stamp_s);
+}
+
 /// Algorithm 2: one hand, the gesture templates tracked together (they share the hand frame).
 class GestureTracker {
  public:
   explicit GestureTracker(std::vector<std::size_t> gestures) : gestures_(std::move(gestures)) {}
 
   void reset() { hand_ = {}; }
+
+  /// The hand track started afresh at `T` [camera frame], seen at `stamp_s` [s], with its
+  /// template kept: the fitted hand's pose when the templates change hands.
+  void reseat_hand(const Eigen::Isometry3d& T, double stamp_s) { reseat(hand_, T, stamp_s); }
 
   /// The frame's hand track.
   void update(MatchFrame& f, FrameResult& out) {
@@ -81,6 +91,9 @@ class GraspTracker {
     interacting_ = false;
     retry_in_ = 0;
   }
+
+  /// As GestureTracker::reseat_hand (the object's track is kept).
+  void reseat_hand(const Eigen::Isometry3d& T, double stamp_s) { reseat(hand_, T, stamp_s); }
 
   /// The frame's hand and object tracks.
   void update(MatchFrame& f, FrameResult& out) {

@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 #include <handpose/cloud/concept.hpp>
+#include <handpose/detail/math.hpp>
 #include <handpose/detail/parallel.hpp>
 #include <handpose/fitting/finger_states.hpp>
 #include <handpose/fitting/hand_fitter.hpp>
@@ -59,6 +60,13 @@ struct FitStageParams {
   /// share of its points (within HandFitParams::outlier): a hand explains nearly all of its
   /// cluster; a body, a desk or a wall leaves a third of it or more unexplained.
   double min_inlier_share = 0.9;
+  /// A hand tracked whose fit slid off is searched for again as the same hand: a track's hand
+  /// does not change sides (a hard frame's search can pick the other); a new track tries both.
+  bool keep_hand = true;
+  /// [rad] / [m] a tracked fit whose rigid pose lies this far from the best template's is
+  /// also started from the template's pose (the lower energy wins); 0.785 rad = 45 deg
+  double template_angle = 0.785;
+  double template_distance = 0.03;
   /// Frames after a search that found no hand before a new track is searched for.
   int retry_frames = 15;
   /// Where the fitted gesture names the hand track (LabelSource::fitted), a tracking frame
@@ -80,6 +88,8 @@ struct FitStageParams {
       throw std::invalid_argument("FitStageParams: label_frames must be >= 1");
     if (!(min_inlier_share >= 0.0 && min_inlier_share <= 1.0))
       throw std::invalid_argument("FitStageParams: min_inlier_share must be in [0, 1]");
+    if (!(template_angle > 0.0) || !(template_distance > 0.0))
+      throw std::invalid_argument("FitStageParams: template_angle and template_distance must be > 0");
     if (retry_frames < 0)
       throw std::invalid_argument("FitStageParams: retry_frames must be >= 0");
   }
@@ -236,9 +246,9 @@ class HandFitStage {
     }
   }
 
-  // Every hand searched from the named poses of the track's candidates, placed by shape and
-  // at the templates' rigid poses; the lowest energy wins.
-  HandFit search(const Track& hand) {
+  // Every hand (or `only` that one) searched from the named poses of the track's candidates,
+  // placed by shape and at the templates' rigid poses; the lowest energy wins.
+  HandFit search(const Track& hand, std::optional<Handedness> only = std::nullopt) {
     searched_ = true;
     poses_.clear();
     starts_.clear();
@@ -256,6 +266,8 @@ class HandFitStage {
     errors_.assign(fitters_.size(), nullptr);
     detail::for_each_block(fitters_.size(), 1, num_threads_,
                            [&](std::size_t h, std::size_t, std::size_t) {
+                             if (only && fitters_[h].model().handedness() != *only)
+                               return;
                              try {
                                found_[h] = fitters_[h].search(points_, {}, poses_, starts_);
                              } catch (...) {
@@ -278,15 +290,15 @@ class HandFitStage {
   }
 
   // The last fit carried on; one that slid off the hand (its data RMS well above the track's
-  // level) is searched for again. Where the best template reads as another gesture than the
-  // carried fit, the fit also starts from the template's pose, and the lower energy wins: a
-  // finger that curls on a gesture change can stop half way, at a fit that explains the points
-  // as well.
+  // level) is searched for again, as the same hand (FitStageParams::keep_hand). Where the best
+  // template tells another story (template_start), the fit also starts from it, and the lower
+  // energy wins: a finger that curls on a gesture change can stop half way, at a fit that
+  // explains the points as well.
   HandFit follow(const Track& hand) {
     HandFitter& fitter = fitter_of(last_->handedness);
     HandFit f = fitter.track(points_, {}, *last_);
     if (!f.ok() || f.residuals.data_rms > p_.refit_ratio * level_)
-      return search(hand);
+      return search(hand, p_.keep_hand ? std::optional(last_->handedness) : std::nullopt);
     if (const auto start = template_start(fitter.model(), hand, f)) {
       HandFit g = fitter.fit(points_, {}, *start);
       if (g.ok() && g.energy < f.energy)
@@ -296,16 +308,25 @@ class HandFitStage {
     return f;
   }
 
-  // The best template's named pose at the fit's rigid pose and scale, when its finger states
-  // read as another gesture than the fit's.
+  // The best template's named pose at the fit's scale where the template tells another
+  // story than the fit: at the template's own rigid pose where the two lie apart
+  // (FitStageParams::template_angle, template_distance: a fit turned palm for back explains a
+  // flat hand's points nearly as well), else at the fit's where its finger states read as
+  // another gesture.
   [[nodiscard]] std::optional<HandFitStart> template_start(const HandModel& model,
                                                            const Track& hand,
                                                            const HandFit& fit) const {
     const auto& known = HandPose::names();
     if (std::find(known.begin(), known.end(), hand.matched_template) == known.end())
       return std::nullopt;
-    HandFitStart s{HandPose::named(hand.matched_template), fit.T_camera_hand, fit.scale};
-    if (finger_states(model, s.pose) == finger_states(model, fit.pose))
+    const Eigen::Isometry3d& T = hand.T_camera_model;
+    const bool apart =
+        detail::rotation_angle(fit.T_camera_hand.linear().transpose() * T.linear()) >
+            p_.template_angle ||
+        (fit.T_camera_hand.translation() - T.translation()).norm() > p_.template_distance;
+    HandFitStart s{HandPose::named(hand.matched_template), apart ? T : fit.T_camera_hand,
+                   fit.scale};
+    if (!apart && finger_states(model, s.pose) == finger_states(model, fit.pose))
       return std::nullopt;
     return s;
   }

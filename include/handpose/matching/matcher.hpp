@@ -53,6 +53,8 @@ class PoseMatcher {
         grasping_(p_.mode == MatchMode::grasping ||
                   (p_.mode == MatchMode::automatic && !set_.of_kind(TemplateKind::object).empty())),
         scorer_(set_, p_.scoring),
+        left_set_(mirrored(set_)),
+        left_scorer_(left_set_, p_.scoring),
         clusters_(p_.clusters),
         follow_(follow_params(p_, grasping_)),
         recheck_(recheck_params(p_, grasping_)),
@@ -73,6 +75,7 @@ class PoseMatcher {
   void reset() {
     std::visit([](auto& t) { t.reset(); }, tracker_);
     fit_.reset();
+    hand_side_ = Handedness::right;
     frame_ = 0;
     quiet_until_ = 0;
   }
@@ -98,14 +101,15 @@ class PoseMatcher {
       ++frame_;
       return;
     }
-    const Searcher search(p_.search, {frame_, p_.seed, p_.num_threads, grasping_}, scorer_,
+    const Searcher search(p_.search, {frame_, p_.seed, p_.num_threads, grasping_}, side_scorer(),
                           clusters_, icp_workspace_);
     const LossTest loss(p_.loss, !grasping_, set_);
     Follower follower(follow_, p_.label, recheck_, clusters_, search, loss, stamp_s, scores_,
                       tracking_templates());
-    MatchFrame frame{set_, clusters_, search, loss, follower, follow_.predict, stamp_s};
+    MatchFrame frame{side_set(), clusters_, search, loss, follower, follow_.predict, stamp_s};
     std::visit([&](auto& t) { t.update(frame, out); }, tracker_);
     fit_hand(cloud, indices, c, out);
+    follow_handedness(out, stamp_s);
     ++frame_;
   }
 
@@ -166,6 +170,23 @@ class PoseMatcher {
     quiet_until_ = frame_ + 1 + p_.fit.retry_frames;
   }
 
+  // The templates are a right hand's; a left hand is matched against them mirrored
+  // (mirrored()). Where the fitted hand is the other hand than the templates the hand track
+  // registers, they change hands and the track starts again at the fitted hand's pose.
+  void follow_handedness(const FrameResult& out, double stamp_s) {
+    const Track* hand = out.track("hand");
+    if (hand == nullptr || !hand->hand || hand->hand->fit.handedness == hand_side_)
+      return;
+    hand_side_ = hand->hand->fit.handedness;
+    std::visit([&](auto& t) { t.reseat_hand(hand->hand->fit.T_camera_hand, stamp_s); }, tracker_);
+  }
+  [[nodiscard]] const TemplateSet& side_set() const noexcept {
+    return hand_side_ == Handedness::right ? set_ : left_set_;
+  }
+  [[nodiscard]] const TemplateScorer& side_scorer() const noexcept {
+    return hand_side_ == Handedness::right ? scorer_ : left_scorer_;
+  }
+
   // The templates a running hand track registers (FitStageParams::templates_by_fit): its
   // own and the carried fit's gesture's, when the fit names the track.
   [[nodiscard]] TrackingTemplates tracking_templates() const {
@@ -221,8 +242,10 @@ class PoseMatcher {
     if (gestures.empty())
       throw std::invalid_argument("PoseMatcher: no gesture template to match");
     if (!grasping_) {
-      if (p_.scoring.shared_box)
+      if (p_.scoring.shared_box) {
         scorer_.share_box(gestures);
+        left_scorer_.share_box(gestures);
+      }
       return GestureTracker(std::move(gestures));
     }
     std::vector<std::string> present;
@@ -240,6 +263,9 @@ class PoseMatcher {
   MatcherParams p_;
   bool grasping_ = false;
   TemplateScorer scorer_;
+  TemplateSet left_set_;          // set_ mirrored: a left hand's templates
+  TemplateScorer left_scorer_;    // ... prepared
+  Handedness hand_side_ = Handedness::right;  // the templates the hand track registers
   FrameClusters clusters_;
   FollowParams follow_;    // p_.follow, as the algorithm runs it
   RecheckParams recheck_;  // p_.recheck, as the algorithm runs it
