@@ -59,12 +59,15 @@ handpose::EstimatorParams params(int threads) {
 // A tracking frame: the estimator has found the hand already (the first frame's search and
 // the searches that confirm it on the next FollowParams::confirm_searches frames are done);
 // each iteration processes the next frame, cycling, as a live stream does. Arguments: the
-// threads; 3 (palm, gun, fist) or all the named gestures; FitStageParams::templates_by_fit.
+// threads; 3 (palm, gun, fist), the 10 named gestures or all 15 (whose label is the
+// templates': the approach poses have no finger-state rule, so every template runs whatever
+// FitStageParams::templates_by_fit, the third argument, says).
 void BM_ProcessTrackingFrame(benchmark::State& state) {
   const auto& d = data();
   auto p = params(static_cast<int>(state.range(0)));
   p.matcher.fit.templates_by_fit = state.range(2) != 0;
-  handpose::HandPoseEstimator est(state.range(1) == 3 ? d.templates : d.named, p);
+  handpose::HandPoseEstimator est(
+      state.range(1) == 3 ? d.templates : state.range(1) == 10 ? d.named : d.gestures, p);
   const auto warm = static_cast<std::size_t>(1 + p.matcher.follow.confirm_searches);
   for (std::size_t k = 0; k < warm; ++k)
     (void)est.process(d.frames[k]);
@@ -88,6 +91,7 @@ void BM_ProcessTrackingFrame(benchmark::State& state) {
 BENCHMARK(BM_ProcessTrackingFrame)
     ->Args({1, 3, 1})
     ->Args({1, 10, 1})
+    ->Args({1, 15, 1})
     ->Args({1, 3, 0})
     ->Args({1, 10, 0})
     ->Unit(benchmark::kMillisecond)
