@@ -66,8 +66,10 @@ void BM_ProcessTrackingFrame(benchmark::State& state) {
   const auto& d = data();
   auto p = params(static_cast<int>(state.range(0)));
   p.matcher.fit.templates_by_fit = state.range(2) != 0;
-  handpose::HandPoseEstimator est(
-      state.range(1) == 3 ? d.templates : state.range(1) == 10 ? d.named : d.gestures, p);
+  handpose::HandPoseEstimator est(state.range(1) == 3    ? d.templates
+                                  : state.range(1) == 10 ? d.named
+                                                         : d.gestures,
+                                  p);
   const auto warm = static_cast<std::size_t>(1 + p.matcher.follow.confirm_searches);
   for (std::size_t k = 0; k < warm; ++k)
     (void)est.process(d.frames[k]);

@@ -62,8 +62,8 @@ inline std::string json_vector(const Eigen::Vector3d& v) {
 /// keypoints [m] in the camera frame, the 26 joint angles [rad] and the fit's residuals.
 inline std::string json_fitted_hand(const handpose::FittedHand& h) {
   const handpose::HandFit& f = h.fit;
-  std::string s = ", \"gesture\": " + json_string(h.gesture) + ", \"handedness\": " +
-                  json_string(handpose::handedness_name(f.handedness)) +
+  std::string s = ", \"gesture\": " + json_string(h.gesture) +
+                  ", \"handedness\": " + json_string(handpose::handedness_name(f.handedness)) +
                   ", \"scale\": " + json_number(f.scale) + ", \"fingers\": {";
   static constexpr const char* names[] = {"index", "middle", "ring", "little"};
   for (std::size_t k = 0; k < 4; ++k)

@@ -47,9 +47,8 @@ inline std::string live_view(const std::string& what, long frame, long total, do
         fingers += std::string(fingers.empty() ? "" : " ") + handpose::finger_state_name(st);
       std::snprintf(
           buf, sizeof buf, "  fitted %s hand: %s (%s, thumb %s), scale %.2f, fit %.1f mm\n",
-          handpose::handedness_name(f.handedness), t.hand->gesture.c_str(),
-          fingers.c_str(), handpose::thumb_state_name(t.hand->fingers.thumb), f.scale,
-          f.residuals.data_rms * 1e3);
+          handpose::handedness_name(f.handedness), t.hand->gesture.c_str(), fingers.c_str(),
+          handpose::thumb_state_name(t.hand->fingers.thumb), f.scale, f.residuals.data_rms * 1e3);
       s += buf;
     }
     double top = 0.0;

@@ -145,9 +145,10 @@ TEST_CASE("a smaller left hand: its handedness found, its scale settling and cha
     CHECK(h->template_name == "gun");
     // From the second frame the track registers the mirrored templates (the fit found a left
     // hand): the template's pose is the hand's, not the right-handed one turned half round.
-    const Eigen::Isometry3d T_truth = Eigen::Translation3d(0.002 * static_cast<double>(i), 0.0, 1.8) *
-                                      Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()) *
-                                      Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY());
+    const Eigen::Isometry3d T_truth =
+        Eigen::Translation3d(0.002 * static_cast<double>(i), 0.0, 1.8) *
+        Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()) *
+        Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY());
     if (i > 0) {
       CHECK(h->matched_template == "gun");
       CHECK(Eigen::AngleAxisd(T_truth.linear().transpose() * h->T_camera_model.linear()).angle() <

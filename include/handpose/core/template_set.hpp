@@ -95,7 +95,8 @@ struct TemplateSet {
 
 /// The set mirrored across each model frame's y-z plane (x -> -x), names kept: a left hand's
 /// templates from a right hand's. A mirrored template seen by the camera mirrored across its
-/// own y-z plane is where the original was, so the poses stay rigid: T -> M T M, M = diag(-1, 1, 1).
+/// own y-z plane is where the original was, so the poses stay rigid: T -> M T M, with
+/// M = diag(-1, 1, 1).
 [[nodiscard]] inline TemplateSet mirrored(const TemplateSet& set) {
   const Eigen::Matrix3d M = Eigen::Vector3d(-1.0, 1.0, 1.0).asDiagonal();
   const auto mirror = [&](const Eigen::Isometry3d& T) {

@@ -89,7 +89,8 @@ struct FitStageParams {
     if (!(min_inlier_share >= 0.0 && min_inlier_share <= 1.0))
       throw std::invalid_argument("FitStageParams: min_inlier_share must be in [0, 1]");
     if (!(template_angle > 0.0) || !(template_distance > 0.0))
-      throw std::invalid_argument("FitStageParams: template_angle and template_distance must be > 0");
+      throw std::invalid_argument(
+          "FitStageParams: template_angle and template_distance must be > 0");
     if (retry_frames < 0)
       throw std::invalid_argument("FitStageParams: retry_frames must be >= 0");
   }

@@ -263,8 +263,8 @@ class PoseMatcher {
   MatcherParams p_;
   bool grasping_ = false;
   TemplateScorer scorer_;
-  TemplateSet left_set_;          // set_ mirrored: a left hand's templates
-  TemplateScorer left_scorer_;    // ... prepared
+  TemplateSet left_set_;                      // set_ mirrored: a left hand's templates
+  TemplateScorer left_scorer_;                // ... prepared
   Handedness hand_side_ = Handedness::right;  // the templates the hand track registers
   FrameClusters clusters_;
   FollowParams follow_;    // p_.follow, as the algorithm runs it
