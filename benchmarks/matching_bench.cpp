@@ -60,8 +60,7 @@ handpose::EstimatorParams params(int threads) {
 // the searches that confirm it on the next FollowParams::confirm_searches frames are done);
 // each iteration processes the next frame, cycling, as a live stream does. Arguments: the
 // threads; 3 (palm, gun, fist), the 10 named gestures or all 15 (whose label is the
-// templates': the approach poses have no finger-state rule, so every template runs whatever
-// FitStageParams::templates_by_fit, the third argument, says).
+// templates': the approach poses have no finger-state rule); FitStageParams::templates_by_fit.
 void BM_ProcessTrackingFrame(benchmark::State& state) {
   const auto& d = data();
   auto p = params(static_cast<int>(state.range(0)));
@@ -94,6 +93,7 @@ BENCHMARK(BM_ProcessTrackingFrame)
     ->Args({1, 3, 1})
     ->Args({1, 10, 1})
     ->Args({1, 15, 1})
+    ->Args({1, 15, 0})
     ->Args({1, 3, 0})
     ->Args({1, 10, 0})
     ->Unit(benchmark::kMillisecond)

@@ -127,6 +127,40 @@ TEST_CASE("a tracked fitted hand registers its own template and its gesture's, n
   CHECK(tracked >= 8);
 }
 
+TEST_CASE("a tracked hand named by its templates registers a subset of them, and follows a change",
+          "[matching][fit][slow]") {
+  // The 15 gestures: the approach poses have no finger-state rule, so the templates name the
+  // track. `static` changes its gesture at frame 60.
+  static const TemplateSet all = hs::make_templates();
+  TemplateSet gestures;
+  for (const auto& t : all.templates) {
+    if (t.kind == TemplateKind::gesture)
+      gestures.add(t);
+  }
+  REQUIRE(gestures.size() == 15);
+  const auto p = gesture_params();
+  HandPoseEstimator est(gestures, p);
+  const auto seq = hs::make_sequence("static", {.seed = 1});
+  int tracked = 0, subset = 0, right = 0, frames = 0;
+  for (std::size_t i = 0; i < 75; ++i) {
+    const FrameResult& r = est.process(seq.render(i).points, seq.frames[i].time);
+    const Track* h = r.track("hand");
+    REQUIRE(h != nullptr);
+    CHECK(h->candidates.size() == 15);
+    ++frames;
+    right += h->template_name == seq.frames[i].truth.gesture ? 1 : 0;
+    if (r.state != TrackState::tracking)
+      continue;
+    ++tracked;
+    const auto run = std::count_if(h->candidates.begin(), h->candidates.end(),
+                                   [](const Candidate& c) { return std::isfinite(c.score); });
+    subset += run < 15 ? 1 : 0;
+  }
+  CHECK(tracked >= 65);
+  CHECK(subset >= tracked * 8 / 10);  // every template only where the subset fits worse
+  CHECK(right >= frames - 4);         // the change's hysteresis
+}
+
 TEST_CASE("a smaller left hand: its handedness found, its scale settling and changing slowly",
           "[matching][fit]") {
   HandDimensions dims;

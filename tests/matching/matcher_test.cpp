@@ -411,6 +411,7 @@ TEST_CASE("a track that slides fast is checked from its last pose (doubled noise
   p.matcher.recheck.enabled = false;  // this alone
   p.matcher.follow.confirm_searches = 0;
   p.matcher.scoring.shared_box = false;
+  p.matcher.fit.templates_by_fit = false;  // every template on every frame, as recorded
   CHECK(worst_error(p) < 0.03);
   p.matcher.follow.second_start_step = std::numeric_limits<double>::infinity();
   CHECK(worst_error(p) > 0.05);

@@ -52,9 +52,8 @@ struct FollowParams {
 
 /// The templates a running track's frame registers by ICP (FitStageParams::templates_by_fit).
 struct TrackingTemplates {
-  static constexpr std::size_t none = static_cast<std::size_t>(-1);
-  bool all = true;          ///< every template of the track; false: its reported one and `also`
-  std::size_t also = none;  ///< a template index (the fitted hand's gesture), or none
+  bool all = true;  ///< every template of the track; false: its reported one and `also`
+  std::span<const std::size_t> also;  ///< template indices (those the fitted hand reads as)
 };
 
 /// The track of `role` that reports template `pick` of the candidates `cs` on cluster id
@@ -153,7 +152,8 @@ class Follower {
   [[nodiscard]] CandidateSet track_from(const TrackMemory& m, const Eigen::Isometry3d& pred,
                                         std::span<const std::size_t> tpls, int k) const {
     const auto some = [&](std::size_t t) {
-      return tracking_.all || t == m.tpl || t == tracking_.also;
+      return tracking_.all || t == m.tpl ||
+             std::find(tracking_.also.begin(), tracking_.also.end(), t) != tracking_.also.end();
     };
     CandidateSet cs = track_each(m, pred, tpls, k, some);
     if (!tracking_.all && m.level > 0.0 && !(cs.best_fit().score <= recheck_.ratio * m.level))

@@ -69,10 +69,13 @@ struct FitStageParams {
   double template_distance = 0.03;
   /// Frames after a search that found no hand before a new track is searched for.
   int retry_frames = 15;
-  /// Where the fitted gesture names the hand track (LabelSource::fitted), a tracking frame
-  /// registers only the track's template and the fitted gesture's by ICP, so its cost does
-  /// not grow with the gestures named; searches, confirmations and rechecks run them all.
-  /// false: every template on every frame, as the paper has it.
+  /// A gesture track's tracking frame registers by ICP only its template and, where the
+  /// fitted gesture names the track (LabelSource::fitted), the fitted gesture's; where the
+  /// templates name it, those whose named pose reads as the carried fit's finger states, those
+  /// near the best on the last frame and one more in turn (PoseMatcher). So its cost does not
+  /// grow with the gestures matched; searches, confirmations, rechecks and a frame that fits
+  /// worse than the track's level run them all. false: every template on every frame, as the
+  /// paper has it.
   bool templates_by_fit = true;
 
   /// @throws std::invalid_argument naming the field out of its domain
@@ -165,6 +168,7 @@ class HandFitStage {
     fh.fingers = finger_states(fitter.model(), fit.pose);
     fh.gesture = smoothed_label(gesture_of(fh.fingers, gestures_), fresh || !last_);
     fh.fit = fit;
+    fingers_ = fh.fingers;
     last_ = std::move(fit);
     hand->hand = std::move(fh);
     if (report_fitted)
@@ -183,6 +187,11 @@ class HandFitStage {
   /// carried: the next frame's fit searches.
   [[nodiscard]] const std::string* carried_gesture() const noexcept {
     return last_ ? &label_ : nullptr;
+  }
+
+  /// The carried fit's finger states, or null when no fit is carried.
+  [[nodiscard]] const FingerStates* carried_fingers() const noexcept {
+    return last_ ? &fingers_ : nullptr;
   }
 
   /// The camera image the next clouds come from (FitStageParams::view), or none.
@@ -370,7 +379,8 @@ class HandFitStage {
   std::vector<HandPose> poses_;
   std::vector<HandFitStart> starts_;
   std::optional<HandFit> last_;
-  double level_ = 0.0;  // [m] the running data RMS of the track's fits
+  FingerStates fingers_;  // last_'s
+  double level_ = 0.0;    // [m] the running data RMS of the track's fits
   std::string label_, pending_;
   int pending_frames_ = 0;
   bool searched_ = false;  // this frame's fit came from a search

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -60,7 +62,9 @@ class PoseMatcher {
         recheck_(recheck_params(p_, grasping_)),
         tracker_(make_tracker()),
         fit_(p_.fit, gesture_names(), p_.num_threads),
-        report_fitted_(report_fitted()) {}
+        report_fitted_(report_fitted()),
+        named_fingers_(named_fingers()),
+        probe_order_(pick(p_.gestures, TemplateKind::gesture)) {}
 
   [[nodiscard]] const TemplateSet& templates() const noexcept { return set_; }
   [[nodiscard]] const MatcherParams& params() const noexcept { return p_; }
@@ -75,6 +79,7 @@ class PoseMatcher {
   void reset() {
     std::visit([](auto& t) { t.reset(); }, tracker_);
     fit_.reset();
+    near_.clear();
     hand_side_ = Handedness::right;
     frame_ = 0;
     quiet_until_ = 0;
@@ -109,6 +114,7 @@ class PoseMatcher {
     MatchFrame frame{side_set(), clusters_, search, loss, follower, follow_.predict, stamp_s};
     std::visit([&](auto& t) { t.update(frame, out); }, tracker_);
     fit_hand(cloud, indices, c, out);
+    remember_near(out);
     follow_handedness(out, stamp_s);
     ++frame_;
   }
@@ -187,15 +193,66 @@ class PoseMatcher {
     return hand_side_ == Handedness::right ? scorer_ : left_scorer_;
   }
 
-  // The templates a running hand track registers (FitStageParams::templates_by_fit): its
-  // own and the carried fit's gesture's, when the fit names the track.
-  [[nodiscard]] TrackingTemplates tracking_templates() const {
-    const std::string* g = fit_.carried_gesture();
-    if (!report_fitted_ || !p_.fit.templates_by_fit || g == nullptr)
+  // The templates a running hand track registers (FitStageParams::templates_by_fit): its own
+  // and, where the fit names the track, the carried fit's gesture's. Where the templates name
+  // it: those whose named pose reads as the carried fit's finger states, those that scored
+  // near the best on the last frame (near_), and one gesture in turn each frame, so that the
+  // template of a pose the fit has not followed yet still gets registered, and once it fits,
+  // stays in.
+  [[nodiscard]] TrackingTemplates tracking_templates() {
+    tracking_also_.clear();
+    if (!p_.fit.templates_by_fit || grasping_)
       return {};
-    const Template* t = set_.find(*g);
-    return {false, t == nullptr ? TrackingTemplates::none
-                                : static_cast<std::size_t>(t - set_.templates.data())};
+    if (report_fitted_) {
+      const std::string* g = fit_.carried_gesture();
+      if (g == nullptr)
+        return {};
+      if (const Template* t = set_.find(*g))
+        tracking_also_.push_back(static_cast<std::size_t>(t - set_.templates.data()));
+      return {false, tracking_also_};
+    }
+    const FingerStates* f = fit_.carried_fingers();
+    if (f == nullptr || near_.size() != set_.size() || probe_order_.empty())
+      return {};
+    const std::size_t probe = probe_order_[static_cast<std::size_t>(frame_) % probe_order_.size()];
+    for (std::size_t i = 0; i < set_.size(); ++i) {
+      if ((named_fingers_[i] && *named_fingers_[i] == *f) || near_[i] != 0 || i == probe)
+        tracking_also_.push_back(i);
+    }
+    return {false, tracking_also_};
+  }
+
+  // Marks the templates whose score this frame lies within the recheck's ratio of the hand
+  // track's best (RecheckParams::ratio): the next frame's subset keeps them.
+  void remember_near(const FrameResult& out) {
+    near_.assign(set_.size(), 0);
+    const Track* hand = out.track("hand");
+    if (hand == nullptr)
+      return;
+    double best = std::numeric_limits<double>::infinity();
+    for (const Candidate& c : hand->candidates)
+      best = std::min(best, c.score);
+    for (const Candidate& c : hand->candidates) {
+      if (!std::isfinite(c.score) || c.score > p_.recheck.ratio * best)
+        continue;
+      if (const Template* t = set_.find(c.template_name))
+        near_[static_cast<std::size_t>(t - set_.templates.data())] = 1;
+    }
+  }
+
+  // Per template, the finger states of its named pose (none for an object, an interaction
+  // or a name HandPose does not know).
+  [[nodiscard]] std::vector<std::optional<FingerStates>> named_fingers() const {
+    const HandModel model;
+    const auto& known = HandPose::names();
+    std::vector<std::optional<FingerStates>> out;
+    for (const Template& t : set_.templates) {
+      const bool named = t.kind == TemplateKind::gesture &&
+                         std::find(known.begin(), known.end(), t.name) != known.end();
+      out.push_back(named ? std::optional(finger_states(model, HandPose::named(t.name)))
+                          : std::nullopt);
+    }
+    return out;
   }
 
   // Whether the fitted gesture names the hand track: for gestures (Algorithm 2), when asked,
@@ -271,9 +328,13 @@ class PoseMatcher {
   RecheckParams recheck_;  // p_.recheck, as the algorithm runs it
   Tracker tracker_;
   HandFitStage fit_;
-  bool report_fitted_ = false;  // report_fitted()
-  std::vector<double> scores_;  // the label hysteresis' buffer
-  IcpWorkspace icp_workspace_;  // the tracking ICP's
+  bool report_fitted_ = false;                              // report_fitted()
+  std::vector<std::optional<FingerStates>> named_fingers_;  // named_fingers()
+  std::vector<std::size_t> probe_order_;                    // the gesture templates, probed in turn
+  std::vector<std::uint8_t> near_;          // per template: near the best last frame
+  std::vector<std::size_t> tracking_also_;  // tracking_templates()' list, reused
+  std::vector<double> scores_;              // the label hysteresis' buffer
+  IcpWorkspace icp_workspace_;              // the tracking ICP's
   int frame_ = 0;
   int quiet_until_ = 0;  // no search before this frame (FitStageParams::retry_frames)
 };
