@@ -289,7 +289,10 @@ class HandFitStage {
         std::rethrow_exception(e);
     }
     HandFit best;
-    for (HandFit& f : found_) {
+    for (std::size_t h = 0; h < found_.size(); ++h) {
+      HandFit& f = found_[h];
+      if (only && fitters_[h].model().handedness() != *only)
+        continue;  // not searched
       if (f.ok() && (!best.ok() || f.energy < best.energy))
         best = std::move(f);
       else if (!best.ok() && !f.ok())
