@@ -2,6 +2,7 @@
 // The fitted hand inside matching (HandFitStage): on the hand track, frame after frame.
 #include <algorithm>
 #include <numbers>
+#include <optional>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -141,7 +142,8 @@ TEST_CASE("a tracked hand named by its templates registers a subset of them, and
   const auto p = gesture_params();
   HandPoseEstimator est(gestures, p);
   const auto seq = hs::make_sequence("static", {.seed = 1});
-  int tracked = 0, subset = 0, right = 0, frames = 0;
+  int tracked = 0, subset = 0, right = 0, frames = 0, moved = 0;
+  std::optional<FingerStates> before, last;  // the fitted fingers two frames and one frame back
   for (std::size_t i = 0; i < 75; ++i) {
     const FrameResult& r = est.process(seq.render(i).points, seq.frames[i].time);
     const Track* h = r.track("hand");
@@ -149,16 +151,25 @@ TEST_CASE("a tracked hand named by its templates registers a subset of them, and
     CHECK(h->candidates.size() == 15);
     ++frames;
     right += h->template_name == seq.frames[i].truth.gesture ? 1 : 0;
+    const bool fingers_moved = before && last && !(*before == *last);
+    before = last;
+    last = h->hand ? std::optional(h->hand->fingers) : std::nullopt;
     if (r.state != TrackState::tracking)
       continue;
     ++tracked;
     const auto run = std::count_if(h->candidates.begin(), h->candidates.end(),
                                    [](const Candidate& c) { return std::isfinite(c.score); });
     subset += run < 15 ? 1 : 0;
+    if (fingers_moved) {  // the carried fit's fingers changed: every template, once
+      ++moved;
+      CHECK(run == 15);
+    }
   }
   CHECK(tracked >= 65);
-  CHECK(subset >= tracked * 8 / 10);  // every template only where the subset fits worse
-  CHECK(right >= frames - 4);         // the change's hysteresis
+  CHECK(moved >= 1);  // the gesture change at frame 60
+  // Every template only where the fingers moved or the subset fits worse.
+  CHECK(subset >= tracked * 8 / 10);
+  CHECK(right >= frames - 4);  // the change's hysteresis
 }
 
 TEST_CASE("a smaller left hand: its handedness found, its scale settling and changing slowly",

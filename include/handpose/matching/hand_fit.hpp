@@ -71,10 +71,11 @@ struct FitStageParams {
   int retry_frames = 15;
   /// A gesture track's tracking frame registers by ICP only its template and, where the
   /// fitted gesture names the track (LabelSource::fitted), the fitted gesture's; where the
-  /// templates name it, those whose named pose reads as the carried fit's finger states, those
-  /// near the best on the last frame and one more in turn (PoseMatcher). So its cost does not
-  /// grow with the gestures matched; searches, confirmations, rechecks and a frame that fits
-  /// worse than the track's level run them all. false: every template on every frame, as the
+  /// templates name it, those near the best on the last frame, those whose named pose reads as
+  /// the carried fit's finger states where the track's template does not, and one more in turn
+  /// (PoseMatcher). So its cost does not grow with the gestures matched; searches,
+  /// confirmations, rechecks, a frame that fits worse than the track's level and one whose
+  /// carried finger states changed run them all. false: every template on every frame, as the
   /// paper has it.
   bool templates_by_fit = true;
 

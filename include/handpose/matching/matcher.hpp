@@ -80,6 +80,7 @@ class PoseMatcher {
     std::visit([](auto& t) { t.reset(); }, tracker_);
     fit_.reset();
     near_.clear();
+    last_fingers_.reset();
     hand_side_ = Handedness::right;
     frame_ = 0;
     quiet_until_ = 0;
@@ -195,10 +196,11 @@ class PoseMatcher {
 
   // The templates a running hand track registers (FitStageParams::templates_by_fit): its own
   // and, where the fit names the track, the carried fit's gesture's. Where the templates name
-  // it: those whose named pose reads as the carried fit's finger states, those that scored
-  // near the best on the last frame (near_), and one gesture in turn each frame, so that the
-  // template of a pose the fit has not followed yet still gets registered, and once it fits,
-  // stays in.
+  // it: every template on a frame whose carried finger states differ from the last frame's
+  // (the hand changed its pose); else those that scored near the best on the last frame
+  // (near_), those whose named pose reads as the carried fingers where the track's own
+  // template does not, and one gesture in turn each frame, so that the template of a pose the
+  // fit has not followed yet still gets registered, and once it fits, stays in.
   [[nodiscard]] TrackingTemplates tracking_templates() {
     tracking_also_.clear();
     if (!p_.fit.templates_by_fit || grasping_)
@@ -212,11 +214,17 @@ class PoseMatcher {
       return {false, tracking_also_};
     }
     const FingerStates* f = fit_.carried_fingers();
-    if (f == nullptr || near_.size() != set_.size() || probe_order_.empty())
+    const bool changed = !(last_fingers_ && f != nullptr && *last_fingers_ == *f);
+    last_fingers_ = f != nullptr ? std::optional(*f) : std::nullopt;
+    if (changed || near_.size() != set_.size() || probe_order_.empty())
       return {};
     const std::size_t probe = probe_order_[static_cast<std::size_t>(frame_) % probe_order_.size()];
+    // Fingers that read as the track's own template's add nothing that template does not show.
+    const bool other_fingers =
+        !(last_tpl_ < set_.size() && named_fingers_[last_tpl_] && *named_fingers_[last_tpl_] == *f);
     for (std::size_t i = 0; i < set_.size(); ++i) {
-      if ((named_fingers_[i] && *named_fingers_[i] == *f) || near_[i] != 0 || i == probe)
+      if ((other_fingers && named_fingers_[i] && *named_fingers_[i] == *f) || near_[i] != 0 ||
+          i == probe)
         tracking_also_.push_back(i);
     }
     return {false, tracking_also_};
@@ -226,9 +234,12 @@ class PoseMatcher {
   // track's best (RecheckParams::ratio): the next frame's subset keeps them.
   void remember_near(const FrameResult& out) {
     near_.assign(set_.size(), 0);
+    last_tpl_ = set_.size();
     const Track* hand = out.track("hand");
     if (hand == nullptr)
       return;
+    if (const Template* t = set_.find(hand->matched_template))
+      last_tpl_ = static_cast<std::size_t>(t - set_.templates.data());
     double best = std::numeric_limits<double>::infinity();
     for (const Candidate& c : hand->candidates)
       best = std::min(best, c.score);
@@ -331,10 +342,12 @@ class PoseMatcher {
   bool report_fitted_ = false;                              // report_fitted()
   std::vector<std::optional<FingerStates>> named_fingers_;  // named_fingers()
   std::vector<std::size_t> probe_order_;                    // the gesture templates, probed in turn
-  std::vector<std::uint8_t> near_;          // per template: near the best last frame
-  std::vector<std::size_t> tracking_also_;  // tracking_templates()' list, reused
-  std::vector<double> scores_;              // the label hysteresis' buffer
-  IcpWorkspace icp_workspace_;              // the tracking ICP's
+  std::vector<std::uint8_t> near_;            // per template: near the best last frame
+  std::optional<FingerStates> last_fingers_;  // tracking_templates()' carried fingers last frame
+  std::size_t last_tpl_ = 0;                  // the hand track's template last frame (none: size)
+  std::vector<std::size_t> tracking_also_;    // tracking_templates()' list, reused
+  std::vector<double> scores_;                // the label hysteresis' buffer
+  IcpWorkspace icp_workspace_;                // the tracking ICP's
   int frame_ = 0;
   int quiet_until_ = 0;  // no search before this frame (FitStageParams::retry_frames)
 };
