@@ -209,6 +209,32 @@ TEST_CASE("a smaller left hand: its handedness found, its scale settling and cha
   CHECK(left_frames == static_cast<int>(f.clouds.size()));
 }
 
+TEST_CASE("a new track's hand is the one of the lower energy over its first frames",
+          "[matching][fit]") {
+  // Doubled noise (gestures, seed 3): the first frame's search fits a left hand to a right
+  // one, by a small margin of energy. The next side_frames frames search the other hand too.
+  const auto seq = hs::make_sequence("gestures", {.seed = 3, .noise_scale = 2.0});
+  EstimatorParams p = gesture_params();
+  p.matcher.seed = 3;
+  const auto hands = [&](int side_frames) {
+    p.matcher.fit.side_frames = side_frames;
+    HandPoseEstimator est(paper_set(), p);
+    std::vector<Handedness> out;
+    for (std::size_t i = 0; i < 10; ++i) {
+      const Track* h = est.process(seq.render(i).points, seq.frames[i].time).track("hand");
+      REQUIRE(h != nullptr);
+      REQUIRE(h->hand.has_value());
+      out.push_back(h->hand->fit.handedness);
+    }
+    return out;
+  };
+  const auto alone = hands(0);  // the first search decides, and the track keeps its hand
+  CHECK(std::count(alone.begin(), alone.end(), Handedness::left) == 10);
+  const auto summed = hands(2);
+  CHECK(summed.front() == Handedness::left);
+  CHECK(std::count(summed.begin() + 1, summed.end(), Handedness::right) == 9);
+}
+
 TEST_CASE("which label a track reports: the fitted gesture, the template's, or no fit",
           "[matching][fit]") {
   const auto seq = hs::make_sequence("static", {.seed = 4});
@@ -290,6 +316,8 @@ TEST_CASE("the fit's parameters are validated with the matcher's, naming the fie
                     Contains("FitStageParams: template_angle and template_distance"));
   CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.retry_frames = -1; }),
                     Contains("FitStageParams: retry_frames"));
+  CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.side_frames = -1; }),
+                    Contains("FitStageParams: retry_frames and side_frames"));
   CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.fit.huber = -1.0; }),
                     Contains("HandFitParams: huber"));
   CHECK_THROWS_WITH(bad([](FitStageParams& f) { f.view = FitView{}; }), Contains("FitView"));

@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <exception>
+#include <limits>
 #include <optional>
 #include <span>
 #include <stdexcept>
@@ -63,6 +64,11 @@ struct FitStageParams {
   /// A hand tracked whose fit slid off is searched for again as the same hand: a track's hand
   /// does not change sides (a hard frame's search can pick the other); a new track tries both.
   bool keep_hand = true;
+  /// The frames after a search of both hands on which the fit also searches the other hand
+  /// than the one it carries: the track's hand is the one of the lower energy summed over the
+  /// search and these frames (one noisy frame's search can pick the wrong hand). 0 = the
+  /// search alone decides.
+  int side_frames = 2;
   /// [rad] / [m] a tracked fit whose rigid pose lies this far from the best template's is
   /// also started from the template's pose (the lower energy wins); 0.785 rad = 45 deg
   double template_angle = 0.785;
@@ -95,8 +101,8 @@ struct FitStageParams {
     if (!(template_angle > 0.0) || !(template_distance > 0.0))
       throw std::invalid_argument(
           "FitStageParams: template_angle and template_distance must be > 0");
-    if (retry_frames < 0)
-      throw std::invalid_argument("FitStageParams: retry_frames must be >= 0");
+    if (retry_frames < 0 || side_frames < 0)
+      throw std::invalid_argument("FitStageParams: retry_frames and side_frames must be >= 0");
   }
 };
 
@@ -125,6 +131,7 @@ class HandFitStage {
   void reset() {
     last_.reset();
     level_ = 0.0;
+    side_left_ = 0;
     label_.clear();
     pending_.clear();
     pending_frames_ = 0;
@@ -155,7 +162,7 @@ class HandFitStage {
     else
       gather(cloud, indices, c, hand->cluster);
     searched_ = false;
-    HandFit fit = fresh || !last_ ? search(*hand) : follow(*hand);
+    HandFit fit = fresh || !last_ ? search(*hand) : confirm_side(*hand, follow(*hand));
     if (!fit.ok()) {
       reset();
       return true;
@@ -257,10 +264,42 @@ class HandFitStage {
     }
   }
 
-  // Every hand (or `only` that one) searched from the named poses of the track's candidates,
-  // placed by shape and at the templates' rigid poses; the lowest energy wins.
+  // Every hand (or `only` that one) searched; the lowest energy wins and sets the track's
+  // level. A search of both hands starts the count of each hand's energy (side_frames).
   HandFit search(const Track& hand, std::optional<Handedness> only = std::nullopt) {
     searched_ = true;
+    HandFit best = search_hands(hand, only);
+    level_ = best.ok() ? best.residuals.data_rms : 0.0;
+    if (!only && fitters_.size() == 2) {
+      side_energy_ = searched_energy_;
+      side_left_ = p_.side_frames;
+    }
+    return best;
+  }
+
+  // On the frames after a search of both hands, the other hand than `fit`'s is searched too
+  // and each hand's energy added to its sum; the hand of the lower sum is the track's.
+  HandFit confirm_side(const Track& hand, HandFit fit) {
+    if (side_left_ <= 0 || !fit.ok() || searched_)
+      return fit;
+    --side_left_;
+    const Handedness other =
+        fit.handedness == Handedness::right ? Handedness::left : Handedness::right;
+    HandFit g = search_hands(hand, other);
+    side_energy_[side(fit.handedness)] += fit.energy;
+    side_energy_[side(other)] += g.ok() ? g.energy : inf;
+    if (!explains_hand(g) || !(side_energy_[side(other)] < side_energy_[side(fit.handedness)]))
+      return fit;
+    level_ = g.residuals.data_rms;
+    return g;
+  }
+  [[nodiscard]] static std::size_t side(Handedness h) noexcept {
+    return h == Handedness::right ? 0 : 1;
+  }
+
+  // Every hand (or `only` that one) searched from the named poses of the track's candidates,
+  // placed by shape and at the templates' rigid poses; the lowest energy wins.
+  HandFit search_hands(const Track& hand, std::optional<Handedness> only) {
     poses_.clear();
     starts_.clear();
     const auto& known = HandPose::names();
@@ -290,16 +329,18 @@ class HandFitStage {
         std::rethrow_exception(e);
     }
     HandFit best;
+    searched_energy_.fill(inf);
     for (std::size_t h = 0; h < found_.size(); ++h) {
       HandFit& f = found_[h];
       if (only && fitters_[h].model().handedness() != *only)
         continue;  // not searched
+      if (f.ok())
+        searched_energy_[side(fitters_[h].model().handedness())] = f.energy;
       if (f.ok() && (!best.ok() || f.energy < best.energy))
         best = std::move(f);
       else if (!best.ok() && !f.ok())
         best.status = f.status;
     }
-    level_ = best.ok() ? best.residuals.data_rms : 0.0;
     return best;
   }
 
@@ -388,6 +429,12 @@ class HandFitStage {
   std::string label_, pending_;
   int pending_frames_ = 0;
   bool searched_ = false;  // this frame's fit came from a search
+  // Per hand (right, left): the last search's energy [m^2]; the sum since the last search of
+  // both (confirm_side); the frames left that add to it.
+  std::array<double, 2> searched_energy_{};
+  std::array<double, 2> side_energy_{};
+  int side_left_ = 0;
+  static constexpr double inf = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace handpose
