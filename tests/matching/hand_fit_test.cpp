@@ -143,6 +143,7 @@ TEST_CASE("a tracked hand named by its templates registers a subset of them, and
   HandPoseEstimator est(gestures, p);
   const auto seq = hs::make_sequence("static", {.seed = 1});
   int tracked = 0, subset = 0, right = 0, frames = 0, moved = 0;
+  int palm_frames = 0, sibling = 0;          // approach_1 reads as a palm too: the palm's sibling
   std::optional<FingerStates> before, last;  // the fitted fingers two frames and one frame back
   for (std::size_t i = 0; i < 75; ++i) {
     const FrameResult& r = est.process(seq.render(i).points, seq.frames[i].time);
@@ -160,6 +161,12 @@ TEST_CASE("a tracked hand named by its templates registers a subset of them, and
     const auto run = std::count_if(h->candidates.begin(), h->candidates.end(),
                                    [](const Candidate& c) { return std::isfinite(c.score); });
     subset += run < 15 ? 1 : 0;
+    if (i < 60) {
+      ++palm_frames;
+      sibling += std::count_if(h->candidates.begin(), h->candidates.end(), [](const Candidate& c) {
+        return c.template_name == "approach_1" && std::isfinite(c.score);
+      });
+    }
     if (fingers_moved) {  // the carried fit's fingers changed: every template, once
       ++moved;
       CHECK(run == 15);
@@ -170,6 +177,9 @@ TEST_CASE("a tracked hand named by its templates registers a subset of them, and
   // Every template only where the fingers moved or the subset fits worse.
   CHECK(subset >= tracked * 8 / 10);
   CHECK(right >= frames - 4);  // the change's hysteresis
+  // The sibling is probed every other frame, not on every one, nor once in 15.
+  CHECK(sibling >= palm_frames * 4 / 10);
+  CHECK(sibling < palm_frames);
 }
 
 TEST_CASE("a smaller left hand: its handedness found, its scale settling and changing slowly",

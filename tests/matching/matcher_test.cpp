@@ -536,19 +536,18 @@ TEST_CASE("a track that fits worse than it did is rechecked from its last good p
   // halfway through the change no template fits, ICP slides 3-4 cm along the hand, and from
   // there every template fits a little worse than at the truth but well inside the loss
   // bound, so the track stays off. The recheck starts it from its last pose at its level.
-  // With every template registered on every frame (no subset by the fit), this alone.
+  // So with every template registered on every frame and with the fit's subset of them.
   const auto seq = hs::make_sequence("gestures", {.seed = 3});
   EstimatorParams p = gesture_params();
   p.matcher.seed = 3;
-  p.matcher.follow.confirm_searches = 0;
-  p.matcher.fit.templates_by_fit = false;
-  CHECK(frames_on_the_hand(seq, 140, 200, p) >= 50);
-  p.matcher.recheck.enabled = false;
-  CHECK(frames_on_the_hand(seq, 140, 200, p) <= 30);
-  // The subset by the fit registers every template on the frame after the fitted fingers
-  // change, which finds the hand here without the recheck.
-  p.matcher.fit.templates_by_fit = true;
-  CHECK(frames_on_the_hand(seq, 140, 200, p) >= 50);
+  p.matcher.follow.confirm_searches = 0;  // this alone
+  for (const bool by_fit : {false, true}) {
+    p.matcher.fit.templates_by_fit = by_fit;
+    p.matcher.recheck.enabled = true;
+    CHECK(frames_on_the_hand(seq, 140, 200, p) >= 50);
+    p.matcher.recheck.enabled = false;
+    CHECK(frames_on_the_hand(seq, 140, 200, p) <= 30);
+  }
   p.matcher.recheck.ratio = 0.9;
   CHECK_THROWS_WITH(HandPoseEstimator(gesture_templates(), p), Contains("RecheckParams: ratio"));
 }

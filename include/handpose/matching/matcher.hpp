@@ -81,6 +81,7 @@ class PoseMatcher {
     fit_.reset();
     near_.clear();
     last_fingers_.reset();
+    probe_turn_ = sibling_turn_ = 0;
     hand_side_ = Handedness::right;
     frame_ = 0;
     quiet_until_ = 0;
@@ -218,16 +219,30 @@ class PoseMatcher {
     last_fingers_ = f != nullptr ? std::optional(*f) : std::nullopt;
     if (changed || near_.size() != set_.size() || probe_order_.empty())
       return {};
-    const std::size_t probe = probe_order_[static_cast<std::size_t>(frame_) % probe_order_.size()];
     // Fingers that read as the track's own template's add nothing that template does not show.
     const bool other_fingers =
         !(last_tpl_ < set_.size() && named_fingers_[last_tpl_] && *named_fingers_[last_tpl_] == *f);
+    const std::size_t probe = next_probe(*f, other_fingers);
     for (std::size_t i = 0; i < set_.size(); ++i) {
       if ((other_fingers && named_fingers_[i] && *named_fingers_[i] == *f) || near_[i] != 0 ||
           i == probe)
         tracking_also_.push_back(i);
     }
     return {false, tracking_also_};
+  }
+
+  // This frame's probe. Where the fingers read as the track's template, every other frame
+  // probes in turn one of the other templates that read so too (siblings_: the fit cannot
+  // tell them from the track's, so only their shapes can); else one gesture in turn.
+  [[nodiscard]] std::size_t next_probe(const FingerStates& f, bool other_fingers) {
+    siblings_.clear();
+    for (std::size_t i = 0; i < set_.size() && !other_fingers; ++i) {
+      if (i != last_tpl_ && named_fingers_[i] && *named_fingers_[i] == f)
+        siblings_.push_back(i);
+    }
+    if (!siblings_.empty() && frame_ % 2 == 0)
+      return siblings_[sibling_turn_++ % siblings_.size()];
+    return probe_order_[probe_turn_++ % probe_order_.size()];
   }
 
   // Marks the templates whose score this frame lies within the recheck's ratio of the hand
@@ -346,8 +361,10 @@ class PoseMatcher {
   std::optional<FingerStates> last_fingers_;  // tracking_templates()' carried fingers last frame
   std::size_t last_tpl_ = 0;                  // the hand track's template last frame (none: size)
   std::vector<std::size_t> tracking_also_;    // tracking_templates()' list, reused
-  std::vector<double> scores_;                // the label hysteresis' buffer
-  IcpWorkspace icp_workspace_;                // the tracking ICP's
+  std::vector<std::size_t> siblings_;         // next_probe()'s list, reused
+  std::size_t probe_turn_ = 0, sibling_turn_ = 0;  // next_probe()'s turns
+  std::vector<double> scores_;                     // the label hysteresis' buffer
+  IcpWorkspace icp_workspace_;                     // the tracking ICP's
   int frame_ = 0;
   int quiet_until_ = 0;  // no search before this frame (FitStageParams::retry_frames)
 };
