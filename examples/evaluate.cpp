@@ -7,13 +7,15 @@
 // time, as a table and (with --json FILE) as JSON.
 //
 //   evaluate [--sequences static,rotate,ball,bottle,gestures] [--seed N] [--hand-distance M]
-//            [--noise-scale S] [--hand-scale S | --population N] [--left] [--frames N]
-//            [--threads N] [--json FILE] [--log]
+//            [--noise-scale S] [--hand-scale S | --population N] [--left [--mirrored-left]]
+//            [--frames N] [--threads N] [--json FILE] [--log]
 //
 // The sequences' hand is the standard one (the templates' own), or S times its size with
 // --hand-scale, or with --population N each sequence runs once for each of N other hands
 // (synth::population_hand of the seed: sizes 0.85-1.15, palm and finger proportions varied),
-// pooled into one row. --left: the hand is a left one (the mirrored model).
+// pooled into one row. --left: the hand is a left one (the mirrored model), matched against
+// templates rendered of a left hand (HandPoseEstimator::set_left_templates), or with
+// --mirrored-left against the right hand's templates mirrored (the matcher's default).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -37,8 +39,9 @@ struct Options {
   double hand_distance = 1.8;
   double noise_scale = 1.0;
   double hand_scale = 1.0;
-  int population = 0;  // > 0: that many hands of synth::population_hand
-  bool left = false;   // a left hand
+  int population = 0;          // > 0: that many hands of synth::population_hand
+  bool left = false;           // a left hand
+  bool mirrored_left = false;  // ... matched against the mirrored templates
   int frames = 0;
   int threads = 2;
   std::string json;
@@ -48,8 +51,8 @@ struct Options {
 [[noreturn]] void usage(const char* msg) {
   std::fprintf(stderr,
                "evaluate: %s\nusage: evaluate [--sequences a,b,...] [--seed N] [--hand-distance M]"
-               " [--noise-scale S] [--hand-scale S | --population N] [--left] [--frames N]"
-               " [--threads N] [--json FILE] [--log]\n",
+               " [--noise-scale S] [--hand-scale S | --population N] [--left [--mirrored-left]]"
+               " [--frames N] [--threads N] [--json FILE] [--log]\n",
                msg);
   std::exit(2);
 }
@@ -84,6 +87,8 @@ Options parse(int argc, char** argv) {
         usage("--population needs a count >= 1");
     } else if (a == "--left") {
       o.left = true;
+    } else if (a == "--mirrored-left") {
+      o.mirrored_left = true;
     } else if (a == "--frames") {
       o.frames = std::stoi(value());
     } else if (a == "--threads") {
@@ -112,8 +117,13 @@ struct Report : handpose::examples::Accuracy {
   std::vector<double> tracking_ms;
 };
 
+// The templates: the right hand's, and a left hand's (empty: the matcher mirrors the right's).
+struct Templates {
+  handpose::TemplateSet right, left;
+};
+
 void run_hand(const std::string& name, const handpose::HandDimensions& hand, const Options& o,
-              const handpose::TemplateSet& all, Report& r) {
+              const Templates& all, Report& r) {
   namespace hs = handpose::synth;
   namespace ex = handpose::examples;
   const auto seq = hs::make_sequence(
@@ -123,8 +133,10 @@ void run_hand(const std::string& name, const handpose::HandDimensions& hand, con
              .frames = o.frames,
              .hand = hand,
              .handedness = o.left ? handpose::Handedness::left : handpose::Handedness::right});
-  handpose::HandPoseEstimator est(ex::template_set_for(name, all),
+  handpose::HandPoseEstimator est(ex::template_set_for(name, all.right),
                                   ex::estimator_params_for(name, o.seed, o.threads));
+  if (all.left.size() > 0)
+    est.set_left_templates(ex::template_set_for(name, all.left));
   const bool first_hand = r.frames == 0;
   for (std::size_t i = 0; i < seq.size(); ++i) {
     const auto frame = seq.render(i);
@@ -173,7 +185,7 @@ std::vector<handpose::HandDimensions> hands_of(const Options& o) {
   return out;
 }
 
-Report run(const std::string& name, const Options& o, const handpose::TemplateSet& all) {
+Report run(const std::string& name, const Options& o, const Templates& all) {
   Report r;
   r.sequence = name;
   for (const handpose::HandDimensions& hand : hands_of(o))
@@ -188,7 +200,11 @@ int main(int argc, char** argv) {
   namespace hs = handpose::synth;
   hs::TemplateParams tp;
   tp.distance = o.hand_distance;
-  const auto templates = hs::make_templates(tp);
+  Templates templates{hs::make_templates(tp), {}};
+  if (o.left && !o.mirrored_left) {
+    tp.handedness = handpose::Handedness::left;
+    templates.left = hs::make_templates(tp);
+  }
   std::vector<Report> reports;
   std::printf("%-9s %6s %8s %8s %8s %8s %8s %8s %8s %9s %9s %8s %7s %9s %9s\n", "sequence",
               "frames", "accuracy", "fit_acc", "kp_med", "rot_med", "rot_p95", "tr_med", "tr_p95",
@@ -225,7 +241,7 @@ int main(int argc, char** argv) {
     out << "{\"seed\": " << o.seed << ", \"hand_distance\": " << o.hand_distance
         << ", \"noise_scale\": " << o.noise_scale << ", \"hand_scale\": " << o.hand_scale
         << ", \"population\": " << o.population << ", \"left\": " << (o.left ? "true" : "false")
-        << ", \"sequences\": [";
+        << ", \"mirrored_left\": " << (o.mirrored_left ? "true" : "false") << ", \"sequences\": [";
     for (std::size_t k = 0; k < reports.size(); ++k) {
       const Report& r = reports[k];
       const double n = std::max(1, r.frames - 1);

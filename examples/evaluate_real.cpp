@@ -179,8 +179,11 @@ int main(int argc, char** argv) {
   }
   const bool has_pointing =
       std::find(o.gestures.begin(), o.gestures.end(), "pointing") != o.gestures.end();
-  const handpose::TemplateSet all = handpose::synth::make_templates();
-  const handpose::TemplateSet set = ex::template_set_for("", all);
+  const handpose::TemplateSet set = ex::template_set_for("", handpose::synth::make_templates());
+  handpose::synth::TemplateParams left;  // a left hand's templates, rendered of one
+  left.handedness = handpose::Handedness::left;
+  const handpose::TemplateSet left_set =
+      ex::template_set_for("", handpose::synth::make_templates(left));
   handpose::EstimatorParams ep = ex::estimator_params_for("", o.seed, o.threads);
   ep.matcher.gestures = o.gestures;
   std::vector<Outcome> outcomes;
@@ -204,6 +207,7 @@ int main(int argc, char** argv) {
       ep.matcher.fit.view = handpose::FitView{dp.intrinsics.fx, dp.intrinsics.fy, dp.intrinsics.cx,
                                               dp.intrinsics.cy, image.width,      image.height};
       handpose::HandPoseEstimator est(set, ep);
+      est.set_left_templates(left_set);
       const handpose::FrameResult& r = est.process(cloud.points);
       out.state = handpose::state_name(r.state);
       const handpose::Track* hand = r.track("hand");

@@ -17,21 +17,24 @@ namespace track_kinect {
 
 /// The estimator for `o`: a synthetic sequence's templates (rendered at its hand distance) and
 /// settings, or the paper's three gestures for real data; --mode, --gestures and --no-planes
-/// on top. Exits with the reason when the settings are refused.
+/// on top. A left hand's templates are rendered of a left hand. Exits with the reason when the
+/// settings are refused.
 inline std::unique_ptr<handpose::HandPoseEstimator> make_estimator(const Options& o) {
   namespace ex = handpose::examples;
   const bool synthetic = o.source == "synthetic";
   hs::TemplateParams tp;
   if (synthetic)
     tp.distance = o.hand_distance;
-  const handpose::TemplateSet all = hs::make_templates(tp);
   const std::string seq = synthetic ? o.sequence : "";
+  const bool every = o.mode == "grasping" || o.mode == "auto";
+  const auto templates = [&](handpose::Handedness hand) {
+    tp.handedness = hand;
+    return ex::template_set_for(every ? "ball" : seq, hs::make_templates(tp));  // "ball": all
+  };
   handpose::EstimatorParams ep = ex::estimator_params_for(seq, o.seed, o.threads);
-  handpose::TemplateSet set = ex::template_set_for(seq, all);
   if (!synthetic)
     ep.matcher.gestures = {"palm", "gun", "fist"};
-  if (o.mode == "grasping" || o.mode == "auto") {
-    set = ex::template_set_for("ball", all);  // every template
+  if (every) {
     ep.matcher.mode =
         o.mode == "grasping" ? handpose::MatchMode::grasping : handpose::MatchMode::automatic;
   } else if (o.mode == "gestures") {
@@ -42,7 +45,10 @@ inline std::unique_ptr<handpose::HandPoseEstimator> make_estimator(const Options
   if (o.no_planes)
     ep.planes.max_planes = 0;
   try {
-    return std::make_unique<handpose::HandPoseEstimator>(std::move(set), ep);
+    auto est =
+        std::make_unique<handpose::HandPoseEstimator>(templates(handpose::Handedness::right), ep);
+    est->set_left_templates(templates(handpose::Handedness::left));
+    return est;
   } catch (const std::exception& e) {
     die(e.what());
   }

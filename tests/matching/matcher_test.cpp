@@ -226,6 +226,54 @@ TEST_CASE("bad input: empty, all-NaN and cluster-free frames; odd template sets"
   CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), bad), Contains("eps"));
 }
 
+TEST_CASE("a left hand's templates: rendered of a left hand, or refused unless the set's",
+          "[matching]") {
+  const std::vector<std::string> names{"palm", "approach_1", "fist"};
+  hs::TemplateParams lp;
+  lp.handedness = Handedness::left;
+  const TemplateSet left_all = hs::make_templates(lp);
+  const auto from = [](const TemplateSet& all, const std::vector<std::string>& ns) {
+    TemplateSet s;
+    for (const auto& n : ns)
+      s.add(all.at(n));
+    return s;
+  };
+  // A left hand reaching, seen from the grasp view (its back turned towards the camera).
+  hs::SceneSpec spec;
+  spec.pose = hs::HandPose::named("approach_1");
+  spec.T_camera_hand = hs::template_view("approach_1", 1.8);
+  const HandModel left_hand({}, JointLimits::standard(), Handedness::left);
+  const auto frame = hs::DepthCamera{}.render(hs::make_scene(spec, left_hand), 1).points;
+  // The hand track's score once the fit has found the left hand (its templates from frame 1).
+  const auto score = [&](HandPoseEstimator& est) {
+    const Track* hand = nullptr;
+    for (int i = 0; i < 3; ++i)
+      hand = est.process(frame).track("hand");
+    REQUIRE(hand != nullptr);
+    REQUIRE(hand->hand);
+    CHECK(hand->hand->fit.handedness == Handedness::left);
+    return hand->score;
+  };
+  // Seen so, a left hand's back is nearly a right hand's palm: the fit is told the hand.
+  EstimatorParams ep = gesture_params();
+  ep.matcher.fit.hands = FitHands::left;
+  HandPoseEstimator mirrored(only(names), ep);
+  HandPoseEstimator rendered(only(names), ep);
+  rendered.set_left_templates(from(left_all, names));
+  const double with_mirrored = score(mirrored);
+  const double with_rendered = score(rendered);
+  INFO("score mirrored " << with_mirrored << " rendered " << with_rendered);
+  CHECK(with_rendered < 0.7 * with_mirrored);
+  // Another set is refused, and the templates in use are kept: the same tracks as before.
+  HandPoseEstimator kept(only(names), ep);
+  kept.set_left_templates(from(left_all, names));
+  CHECK_THROWS_WITH(kept.set_left_templates(from(left_all, {"palm", "approach_1"})),
+                    Contains("2 templates, the set has 3"));
+  CHECK_THROWS_WITH(kept.set_left_templates(from(left_all, {"palm", "fist", "approach_1"})),
+                    Contains("template 1 is \"fist\", the set's \"approach_1\""));
+  CHECK(score(kept) == with_rendered);
+}
+
 TEST_CASE("a new search starts on the nearest large cluster, or on the largest when told",
           "[matching]") {
   // A hand at 0.9 m with no wall, and behind it a larger thing (a 35 cm square of points at

@@ -326,3 +326,44 @@ TEST_CASE("mirrored templates: a left hand's from a right hand's, their poses ri
     CHECK(back.templates[i].T_camera_model.isApprox(set.templates[i].T_camera_model));
   }
 }
+
+TEST_CASE("templates of a left hand: the side the camera sees, which a mirrored one does not",
+          "[synth]") {
+  TemplateParams lp;
+  lp.handedness = handpose::Handedness::left;
+  const handpose::TemplateSet left = make_templates(lp);
+  const handpose::TemplateSet mirror = handpose::mirrored(templates());
+  REQUIRE(left.size() == mirror.size());
+  for (std::size_t i = 0; i < left.size(); ++i) {
+    CHECK(left.templates[i].name == mirror.templates[i].name);
+    CHECK(left.templates[i].kind == mirror.templates[i].kind);
+  }
+  // A noisy Kinect view of a left hand, in its own frame, against a template in the same
+  // frame: the RMSE both ways (points of each to the other's nearest).
+  TemplateParams noisy = lp;
+  noisy.noisy = true;
+  noisy.seed = 3;
+  const handpose::TemplateSet views = make_templates(noisy);
+  const auto apart = [](const std::vector<Eigen::Vector3f>& a,
+                        const std::vector<Eigen::Vector3f>& b) {
+    const handpose::KdTree ta(a), tb(b);
+    const double ab = handpose::rmse(a, Eigen::Isometry3d::Identity(), tb);
+    const double ba = handpose::rmse(b, Eigen::Isometry3d::Identity(), ta);
+    return std::sqrt((ab * ab + ba * ba) / 2);
+  };
+  // Seen palm-on (the canonical view) a mirrored template is the left hand's own.
+  const auto& palm = views.at("palm").cloud;
+  INFO("palm: left " << apart(palm, left.at("palm").cloud) << " mirrored "
+                     << apart(palm, mirror.at("palm").cloud));
+  CHECK(apart(palm, mirror.at("palm").cloud) < 1.2 * apart(palm, left.at("palm").cloud));
+  // Seen from the grasp view, turned to show the back of the hand, the mirrored template shows
+  // the back from the other side.
+  for (const char* name : {"approach_1", "grasp_ball"}) {
+    const auto& view = views.at(name).cloud;
+    const double own = apart(view, left.at(name).cloud);
+    const double mirrored = apart(view, mirror.at(name).cloud);
+    INFO(name << ": left " << own << " mirrored " << mirrored);
+    CHECK(own < 0.006);
+    CHECK(mirrored > 2.0 * own);
+  }
+}

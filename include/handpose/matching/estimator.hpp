@@ -87,6 +87,11 @@ class HandPoseEstimator {
   /// its forearm is then asked to have data inside the image (FitStageParams::view).
   /// @throws std::invalid_argument for an invalid view (FitView::validate)
   void set_view(const std::optional<FitView>& view) { matcher_.set_view(view); }
+
+  /// A left hand's templates (PoseMatcher::set_left_templates).
+  /// @throws std::invalid_argument unless they name the set's templates, in its order
+  void set_left_templates(TemplateSet left) { matcher_.set_left_templates(std::move(left)); }
+
   /// Forgets the tracks; the next frame searches afresh.
   void reset() { matcher_.reset(); }
 

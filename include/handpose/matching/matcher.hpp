@@ -75,6 +75,33 @@ class PoseMatcher {
   /// @throws std::invalid_argument for an invalid view (FitView::validate)
   void set_view(const std::optional<FitView>& view) { fit_.set_view(view); }
 
+  /// The templates a left hand's track registers (where the fitted hand is a left one). By
+  /// default the set mirrored (mirrored()): a template seen from the hand's side then shows
+  /// the mirrored hand's other side. Templates rendered of a left hand from the same views
+  /// (synth::TemplateParams::handedness) show the side the camera sees.
+  /// @throws std::invalid_argument unless `left` holds the set's templates (the same names
+  ///         and kinds in the same order); the templates in use are then kept
+  void set_left_templates(TemplateSet left) {
+    if (left.size() != set_.size())
+      throw std::invalid_argument(
+          "PoseMatcher::set_left_templates: " + std::to_string(left.size()) +
+          " templates, the set has " + std::to_string(set_.size()));
+    for (std::size_t i = 0; i < set_.size(); ++i) {
+      const Template& a = set_.templates[i];
+      const Template& b = left.templates[i];
+      if (a.name != b.name || a.kind != b.kind)
+        throw std::invalid_argument("PoseMatcher::set_left_templates: template " +
+                                    std::to_string(i) + " is \"" + b.name + "\", the set's \"" +
+                                    a.name + "\" (same names and kinds, same order)");
+    }
+    // The scorer refers to the set's templates, whose buffer the moves below keep.
+    TemplateScorer scorer(left, p_.scoring);
+    if (!grasping_ && p_.scoring.shared_box)
+      scorer.share_box(pick(p_.gestures, TemplateKind::gesture));
+    left_set_ = std::move(left);
+    left_scorer_ = std::move(scorer);
+  }
+
   /// Forgets every track: the next frame searches afresh.
   void reset() {
     std::visit([](auto& t) { t.reset(); }, tracker_);

@@ -30,6 +30,9 @@ struct TemplateParams {
   double distance = 1.8;       ///< [m] the hand (or object) in front of the camera
   std::size_t max_points = 0;  ///< > 0: voxel-downsample each cloud to at most this many
   HandDimensions hand{};
+  /// The hand the gestures and interactions are rendered of (a left one: the mirrored model,
+  /// seen from the same views): PoseMatcher::set_left_templates.
+  Handedness handedness = Handedness::right;
   ObjectDimensions objects{};
 
   void validate() const {
@@ -127,7 +130,7 @@ inline std::vector<Eigen::Vector3f> render_model(const Scene& scene, const Eigen
 /// "hand_bottle".
 [[nodiscard]] inline TemplateSet make_templates(const TemplateParams& p = {}) {
   p.validate();
-  const HandModel model(p.hand);
+  const HandModel model(p.hand, JointLimits::standard(), p.handedness);
   TemplateSet set;
   std::uint64_t k = 0;
   const auto seed = [&] { return splitmix64(p.seed + k++); };
