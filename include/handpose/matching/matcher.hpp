@@ -108,6 +108,7 @@ class PoseMatcher {
     fit_.reset();
     near_.clear();
     last_fingers_.reset();
+    last_tpl_ = std::numeric_limits<std::size_t>::max();
     probe_turn_ = sibling_turn_ = 0;
     hand_side_ = Handedness::right;
     frame_ = 0;
@@ -227,8 +228,9 @@ class PoseMatcher {
   // it: every template on a frame whose carried finger states differ from the last frame's
   // (the hand changed its pose); else those that scored near the best on the last frame
   // (near_), those whose named pose reads as the carried fingers where the track's own
-  // template does not, and one gesture in turn each frame, so that the template of a pose the
-  // fit has not followed yet still gets registered, and once it fits, stays in.
+  // template does not, and one more in turn each frame (next_probe: every other frame a
+  // sibling of the track's template, else a gesture), so that the template of a pose the fit
+  // has not followed yet still gets registered, and once it fits, stays in.
   [[nodiscard]] TrackingTemplates tracking_templates() {
     tracking_also_.clear();
     if (!p_.fit.templates_by_fit || grasping_)
@@ -386,9 +388,10 @@ class PoseMatcher {
   std::vector<std::size_t> probe_order_;                    // the gesture templates, probed in turn
   std::vector<std::uint8_t> near_;            // per template: near the best last frame
   std::optional<FingerStates> last_fingers_;  // tracking_templates()' carried fingers last frame
-  std::size_t last_tpl_ = 0;                  // the hand track's template last frame (none: size)
-  std::vector<std::size_t> tracking_also_;    // tracking_templates()' list, reused
-  std::vector<std::size_t> siblings_;         // next_probe()'s list, reused
+  // The hand track's template last frame (none: past the set).
+  std::size_t last_tpl_ = std::numeric_limits<std::size_t>::max();
+  std::vector<std::size_t> tracking_also_;         // tracking_templates()' list, reused
+  std::vector<std::size_t> siblings_;              // next_probe()'s list, reused
   std::size_t probe_turn_ = 0, sibling_turn_ = 0;  // next_probe()'s turns
   std::vector<double> scores_;                     // the label hysteresis' buffer
   IcpWorkspace icp_workspace_;                     // the tracking ICP's
