@@ -345,14 +345,18 @@ class FitEnergy {
   }
 
   /// Builds the normal equations at the current placement; returns the data terms' energy.
-  double normal_equations(const HandFitStart* previous) {
+  /// H() is symmetric. With `rigid`, only its global block (rotation, translation, scale) and
+  /// g()'s are summed from the residuals, all a rigid step reads (HandFitter::step); the
+  /// energy and the residuals' statistics are the same either way.
+  double normal_equations(const HandFitStart* previous, bool rigid = false) {
     H_.setZero();
     g_.setZero();
     double energy = 0.0;
-    // A row is zero but for the 7 global columns and its bone's DoFs: only those are summed.
+    // A row is zero but for the 7 global columns and its bone's DoFs: only those are summed,
+    // in ascending order, into the lower triangle (the solver's LDLT reads no other).
     std::array<int, 7 + 7> cols{0, 1, 2, 3, 4, 5, 6};
     const auto take = [&](double r, double w, const FitJacobianRow& J, int bone) {
-      const BoneDofs dofs = bone_dofs(bone);
+      const BoneDofs dofs = rigid ? BoneDofs{} : bone_dofs(bone);
       const int n = 7 + dofs.count;
       for (int k = 0; k < dofs.count; ++k)
         cols[static_cast<std::size_t>(7 + k)] =
@@ -361,7 +365,7 @@ class FitEnergy {
         const int i = cols[static_cast<std::size_t>(a)];
         const double wj = w * J(i);
         g_(i) += (w * r) * J(i);
-        for (int b = 0; b < n; ++b) {
+        for (int b = 0; b <= a; ++b) {
           const int j = cols[static_cast<std::size_t>(b)];
           H_(i, j) += wj * J(j);
         }
@@ -401,6 +405,9 @@ class FitEnergy {
       g_(6) += p_.temporal_scale * e;
       stats_.temporal += p_.temporal_scale * e * e;
     }
+    for (int j = 1; j < fit_param_count; ++j)  // the upper triangle mirrors the lower
+      for (int i = 0; i < j; ++i)
+        H_(i, j) = H_(j, i);
     return energy;
   }
 

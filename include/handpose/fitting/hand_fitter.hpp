@@ -239,7 +239,7 @@ class HandFitter {
     const HandFitStart held = previous != nullptr ? previous->start() : HandFitStart{};
     const HandFitStart* prior = previous != nullptr ? &held : nullptr;
     e_.place(pose, R, t, s);
-    double energy = e_.normal_equations(prior);
+    double energy = e_.normal_equations(prior, rigid);
     double objective = energy + e_.stats().temporal + e_.stats().prior;
     accept(best, energy, 0);
     double damping = damping_io != nullptr ? *damping_io : params().damping;
@@ -250,7 +250,7 @@ class HandFitter {
       HandPose pose2 = pose;
       apply(step(damping, rigid), R2, t2, s2, pose2);
       e_.place(pose2, R2, t2, s2);
-      const double e2 = e_.normal_equations(prior);
+      const double e2 = e_.normal_equations(prior, rigid);
       if (e2 + e_.stats().temporal + e_.stats().prior < objective) {
         R = R2;
         t = t2;
