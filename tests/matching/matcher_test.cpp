@@ -585,10 +585,14 @@ TEST_CASE("a track that fits worse than it did is rechecked from its last good p
   // there every template fits a little worse than at the truth but well inside the loss
   // bound, so the track stays off. The recheck starts it from its last pose at its level.
   // So with every template registered on every frame and with the fit's subset of them.
+  // The fingertips round the bottle, split off the hand at a depth gap, are left out of its
+  // cluster here (fragment_reach 0): with them the track no longer slides in this scene
+  // (54-56 frames on the hand without the recheck), and the recheck is for tracks that do.
   const auto seq = hs::make_sequence("gestures", {.seed = 3});
   EstimatorParams p = gesture_params();
   p.matcher.seed = 3;
   p.matcher.follow.confirm_searches = 0;  // this alone
+  p.matcher.clusters.fragment_reach = 0.0;
   for (const bool by_fit : {false, true}) {
     p.matcher.fit.templates_by_fit = by_fit;
     p.matcher.recheck.enabled = true;
@@ -620,6 +624,10 @@ TEST_CASE("the gesture templates are scored on the same points: approach_2 at 2.
   // approach_2's 61 mm), leaves the cluster's points there uncounted and takes the label from
   // frame 62 on, through approach_1 and every frame of approach_2, 80-99. Scored over the
   // gesture templates' shared width and depth (the same points for all), approach_2 has them.
+  // The box alone: no fragment joins the hand's cluster (fragment_reach 0). With them an
+  // 11-point fragment on frame 65 moves that frame's fit by 0.04 mm, and on frame 81, where
+  // approach_1 fails, approach_3 (7.05 mm) instead of approach_2 (7.20) takes the label and
+  // holds it to frame 89: a coin toss between two neighbouring poses, not the box.
   hs::TemplateParams tp;
   tp.distance = 2.5;
   const TemplateSet set = gesture_templates(hs::make_templates(tp));
@@ -637,6 +645,7 @@ TEST_CASE("the gesture templates are scored on the same points: approach_2 at 2.
     return n;
   };
   EstimatorParams p = gesture_params();
+  p.matcher.clusters.fragment_reach = 0.0;
   CHECK(approach_2(p) >= 15);
   p.matcher.scoring.shared_box = false;
   CHECK(approach_2(p) <= 5);

@@ -92,6 +92,38 @@ TEST_CASE("FrameClusters: small and wide clusters are left out; the nearest larg
   CHECK(fc.nearest(Eigen::Vector3d(0.0, 0.0, 0.5), 0.1) == -1);
 }
 
+TEST_CASE("FrameClusters: a fragment near a cluster joins the nearest one; a far one is left out",
+          "[matching][parts]") {
+  // 0 and 1: clusters at 1.5 m; 2: a fragment 2.5 cm off 0 (a finger split off at a depth
+  // gap); 3: a fragment 1 cm off 1 and 21 cm off 0; 4: a fragment 14.5 cm off either.
+  const auto f = label({patch(0.0f, 0.0f, 1.5f, 12, 12), patch(0.3f, 0.0f, 1.5f, 20, 20),
+                        patch(0.0f, 0.07f, 1.52f, 5, 5), patch(0.27f, 0.0f, 1.5f, 5, 5),
+                        patch(0.0f, 0.2f, 1.5f, 5, 5)});
+  FrameClusters fc;
+  fc.gather(f.points, {}, f.clustering, false);
+  REQUIRE(fc.size() == 2);
+  CHECK(fc[0].id == 0);
+  CHECK(fc[1].id == 1);
+  REQUIRE(fc[0].points.size() == 144 + 25);
+  CHECK(fc[1].points.size() == 400 + 25);
+  // The fragment's points follow the cluster's own, and the cluster is measured with them.
+  CHECK(fc[0].points[144].isApprox(Eigen::Vector3f(0.0f, 0.07f, 1.52f)));
+  CHECK(fc[0].extent == Approx(0.09).margin(1e-6));
+  CHECK(fc[0].centroid.z() == Approx((144 * 1.5 + 25 * 1.52) / 169.0));
+  // Searched with them: a template on the fragment lies on the cluster.
+  CHECK(fc[0].target->any_within(Eigen::Vector3d(0.01, 0.08, 1.52), 0.001));
+  // Within a reach of 1 cm only the fragment 1 cm off joins; with none, no fragment does.
+  FrameClusters close({.fragment_reach = 0.012});
+  close.gather(f.points, {}, f.clustering, false);
+  CHECK(close[0].points.size() == 144);
+  CHECK(close[1].points.size() == 425);
+  FrameClusters none({.fragment_reach = 0.0});
+  none.gather(f.points, {}, f.clustering, false);
+  CHECK(none[0].points.size() == 144);
+  CHECK(none[1].points.size() == 400);
+  CHECK(none[0].extent == Approx(0.055).margin(1e-6));
+}
+
 TEST_CASE("FrameClusters: a template placed on a cluster is held by it", "[matching][parts]") {
   const auto f = label({patch(0.0f, 0.0f, 1.5f, 12, 12), patch(0.3f, 0.0f, 1.5f, 12, 12)});
   FrameClusters fc;
@@ -240,7 +272,7 @@ TEST_CASE("LossTest: the bound follows the depth noise for gestures, and motion 
   const LossTest grasping(p, false, set);
   CHECK(grasping.believable(fit("palm", 0.014, 0.9)));
   CHECK_FALSE(grasping.believable(fit("palm", 0.016, 0.9)));
-  CHECK(loss.believable(fit("palm", 0.03, 3.0)));  // (3/1.8)^2 x 15 mm = 42 mm
+  CHECK(loss.believable(fit("palm", 0.03, 3.0)));              // (3/1.8)^2 x 15 mm = 42 mm
   CHECK_FALSE(loss.believable(fit("palm", 0.004, 1.8, 0.4)));  // too few matched points
   CHECK_FALSE(loss.believable(fit("palm", std::numeric_limits<double>::infinity())));
   // 4 m/s: 13 cm in 1/30 s, twice that in 2/30 s.
@@ -275,6 +307,7 @@ TEST_CASE("MatcherParams: the defaults, group by group", "[matching][parts]") {
   CHECK(c.crop_geodesic);
   CHECK(c.geodesic_cell == 0.02);
   CHECK(c.geodesic_link == 2.0);
+  CHECK(c.fragment_reach == 0.06);
   CHECK(c.hold_distance == 0.02);
   CHECK(c.hold_samples == 64);
   CHECK(c.hold_share == 0.25);
@@ -326,8 +359,7 @@ TEST_CASE("MatcherParams: the defaults, group by group", "[matching][parts]") {
   CHECK_NOTHROW(p.validate());
 }
 
-TEST_CASE("MatcherParams: a field out of its domain is named with its group",
-          "[matching][parts]") {
+TEST_CASE("MatcherParams: a field out of its domain is named with its group", "[matching][parts]") {
   const auto refused = [](auto&& change, const char* message) {
     MatcherParams p;
     change(p);
@@ -338,14 +370,24 @@ TEST_CASE("MatcherParams: a field out of its domain is named with its group",
   refused([](MatcherParams& p) { p.clusters.hold_samples = 0; }, "ClusterParams: hold_samples");
   refused([](MatcherParams& p) { p.clusters.geodesic_cell = std::nan(""); },
           "ClusterParams: geodesic_cell");
+  refused([](MatcherParams& p) { p.clusters.fragment_reach = -0.01; },
+          "ClusterParams: fragment_reach");
+  refused([](MatcherParams& p) { p.clusters.fragment_reach = std::nan(""); },
+          "ClusterParams: fragment_reach");
+  refused(
+      [](MatcherParams& p) { p.clusters.fragment_reach = std::numeric_limits<double>::infinity(); },
+      "ClusterParams: fragment_reach");
   refused([](MatcherParams& p) { p.scoring.data_points = 0; }, "ScoreParams: data_points");
   refused([](MatcherParams& p) { p.scoring.box_margin = -0.01; }, "ScoreParams: box_margin");
   refused([](MatcherParams& p) { p.search.around_translation_sigma = -1.0; },
           "SearchParams: around_translation_sigma");
   refused([](MatcherParams& p) { p.search.track.max_iterations = -1; }, "IcpParams");
   refused([](MatcherParams& p) { p.follow.coast_frames = -1; }, "FollowParams: confirm_searches");
-  refused([](MatcherParams& p) { p.follow.association_reach = std::numeric_limits<double>::infinity(); },
-          "FollowParams: association_reach");
+  refused(
+      [](MatcherParams& p) {
+        p.follow.association_reach = std::numeric_limits<double>::infinity();
+      },
+      "FollowParams: association_reach");
   refused([](MatcherParams& p) { p.loss.max_speed = 0.0; }, "LossParams: max_speed");
   refused([](MatcherParams& p) { p.loss.min_scale = 2.0; }, "LossParams: min_scale");
   refused([](MatcherParams& p) { p.recheck.level_rate = 0.0; }, "RecheckParams: level_rate");

@@ -44,6 +44,11 @@ struct ClusterParams {
   bool crop_geodesic = true;
   double geodesic_cell = 0.02;  ///< [m] the geodesic front's voxels
   double geodesic_link = 2.0;   ///< voxels within this many cells are linked
+  /// [m] A cluster of fewer than min_points points with a point within this of a larger
+  /// cluster's joins it (the nearest such): a finger the clustering split off the hand at a
+  /// depth gap (a curled finger seen past the hand's edge) is the hand's data, which its
+  /// templates show. 0 = never.
+  double fragment_reach = 0.06;
   /// [m] a template point placed within this of a cluster's point lies on that cluster
   double hold_distance = 0.02;
   std::size_t hold_samples = 64;  ///< template points tested for it
@@ -61,6 +66,8 @@ struct ClusterParams {
     check(crop_radius > 0.0, "crop_radius must be > 0");
     check(geodesic_cell > 0.0 && std::isfinite(geodesic_cell), "geodesic_cell must be > 0");
     check(geodesic_link > 0.0 && std::isfinite(geodesic_link), "geodesic_link must be > 0");
+    check(fragment_reach >= 0.0 && std::isfinite(fragment_reach),
+          "fragment_reach must be >= 0 and finite");
     check(hold_distance > 0.0 && std::isfinite(hold_distance), "hold_distance must be > 0");
     check(hold_samples >= 1, "hold_samples must be >= 1");
     check(hold_share > 0.0 && hold_share <= 1.0, "hold_share must be in (0, 1]");
@@ -71,7 +78,7 @@ struct ClusterParams {
 struct ClusterCloud {
   int id = -1;         ///< its label in the frame's Clustering
   bool front = false;  ///< a front of a wider cluster of the same id (ClusterParams::crop_extent)
-  std::vector<Eigen::Vector3f> points;                  ///< [m] camera frame
+  std::vector<Eigen::Vector3f> points;                 ///< [m] camera frame
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< [m]
   double extent = 0.0;  ///< [m] the longest side of its axis-aligned box
   std::unique_ptr<KdTree<std::vector<Eigen::Vector3f>>> tree;
@@ -134,8 +141,9 @@ class FrameClusters {
       const auto& c = clusters_[l];
       if (c.extent <= p_.crop_extent)
         continue;
-      const Eigen::Vector3f end = detail::geodesic_extremity(
-          c.points, c.centroid.cast<float>(), p_.geodesic_cell, p_.geodesic_link * p_.geodesic_cell);
+      const Eigen::Vector3f end =
+          detail::geodesic_extremity(c.points, c.centroid.cast<float>(), p_.geodesic_cell,
+                                     p_.geodesic_link * p_.geodesic_cell);
       if ((end - nearest_to_camera(c.points)).norm() > p_.crop_radius)
         add_front(l, end);
     }
@@ -286,14 +294,15 @@ class FrameClusters {
     return v;
   }
 
-  // The clusters of at least min_points and at most max_extent, in label order.
+  // The clusters of at least min_points and at most max_extent, in label order, each with
+  // the fragments that join it (fragment_reach).
   template <point_cloud Cloud>
   void collect(const Cloud& cloud, std::span<const std::uint32_t> indices, const Clustering& c) {
     all_.clear();
     all_.resize(static_cast<std::size_t>(c.cluster_count));
     wanted_.assign(all_.size(), 0);
     for (std::size_t l = 0; l < all_.size() && l < c.sizes.size(); ++l) {
-      if (c.sizes[l] < p_.min_points)
+      if (c.sizes[l] < p_.min_points && !(p_.fragment_reach > 0.0))
         continue;
       wanted_[l] = 1;
       all_[l].points = spare_points();
@@ -304,8 +313,7 @@ class FrameClusters {
       if (l < 0 || wanted_[static_cast<std::size_t>(l)] == 0)
         continue;
       const std::size_t i = indices.empty() ? k : indices[k];
-      all_[static_cast<std::size_t>(l)].points.push_back(
-          point3d(cloud, i).template cast<float>());
+      all_[static_cast<std::size_t>(l)].points.push_back(point3d(cloud, i).template cast<float>());
     }
     for (std::size_t l = 0; l < all_.size(); ++l) {
       auto& cc = all_[l];
@@ -319,6 +327,56 @@ class FrameClusters {
       }
       clusters_.push_back(std::move(cc));
     }
+    join_fragments();
+  }
+
+  // Each fragment (a cluster of fewer than min_points) with a point within fragment_reach of
+  // a kept cluster's joins the nearest one, in label order; the others are left out.
+  void join_fragments() {
+    const std::size_t kept = clusters_.size();
+    bool joined = false;
+    for (auto& f : all_) {
+      if (f.points.empty() || f.points.size() >= p_.min_points)
+        continue;
+      const int k = nearest_cluster(f.points, kept);
+      if (k >= 0) {
+        auto& to = clusters_[static_cast<std::size_t>(k)].points;
+        to.insert(to.end(), f.points.begin(), f.points.end());
+        joined = true;
+      }
+      spare_points_.push_back(std::move(f.points));
+    }
+    for (std::size_t k = 0; joined && k < kept; ++k)
+      clusters_[k].measure();
+  }
+
+  // The first `kept` cluster nearest to `fragment` (by their closest points), or -1 when none
+  // comes within fragment_reach. Only a cluster's points inside the fragment's box grown by
+  // the reach are measured.
+  [[nodiscard]] int nearest_cluster(const std::vector<Eigen::Vector3f>& fragment,
+                                    std::size_t kept) const {
+    Eigen::AlignedBox3f box;
+    for (const auto& q : fragment)
+      box.extend(q);
+    const auto reach = static_cast<float>(p_.fragment_reach);
+    box.min().array() -= reach;
+    box.max().array() += reach;
+    int best = -1;
+    float best_d2 = reach * reach;
+    for (std::size_t k = 0; k < kept; ++k) {
+      for (const auto& q : clusters_[k].points) {
+        if (!box.contains(q))
+          continue;
+        for (const auto& f : fragment) {
+          const float d2 = (q - f).squaredNorm();
+          if (d2 < best_d2) {
+            best_d2 = d2;
+            best = static_cast<int>(k);
+          }
+        }
+      }
+    }
+    return best;
   }
 
   // Appends the front of wide cluster l around `at` (the points within crop_radius of it),
