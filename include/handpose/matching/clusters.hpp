@@ -331,9 +331,16 @@ class FrameClusters {
   }
 
   // Each fragment (a cluster of fewer than min_points) with a point within fragment_reach of
-  // a kept cluster's joins the nearest one, in label order; the others are left out.
+  // a kept cluster's (or of a fragment that joined it before, in label order) joins the
+  // nearest one; the others are left out.
   void join_fragments() {
     const std::size_t kept = clusters_.size();
+    boxes_.resize(kept);
+    for (std::size_t k = 0; k < kept; ++k) {
+      boxes_[k].setEmpty();
+      for (const auto& q : clusters_[k].points)
+        boxes_[k].extend(q);
+    }
     bool joined = false;
     for (auto& f : all_) {
       if (f.points.empty() || f.points.size() >= p_.min_points)
@@ -342,6 +349,8 @@ class FrameClusters {
       if (k >= 0) {
         auto& to = clusters_[static_cast<std::size_t>(k)].points;
         to.insert(to.end(), f.points.begin(), f.points.end());
+        for (const auto& q : f.points)
+          boxes_[static_cast<std::size_t>(k)].extend(q);
         joined = true;
       }
       spare_points_.push_back(std::move(f.points));
@@ -351,8 +360,8 @@ class FrameClusters {
   }
 
   // The first `kept` cluster nearest to `fragment` (by their closest points), or -1 when none
-  // comes within fragment_reach. Only a cluster's points inside the fragment's box grown by
-  // the reach are measured.
+  // comes within fragment_reach. Only the points of a cluster whose box meets the fragment's
+  // box grown by the reach, and inside that box, are measured.
   [[nodiscard]] int nearest_cluster(const std::vector<Eigen::Vector3f>& fragment,
                                     std::size_t kept) const {
     Eigen::AlignedBox3f box;
@@ -364,6 +373,8 @@ class FrameClusters {
     int best = -1;
     float best_d2 = reach * reach;
     for (std::size_t k = 0; k < kept; ++k) {
+      if (!box.intersects(boxes_[k]))
+        continue;
       for (const auto& q : clusters_[k].points) {
         if (!box.contains(q))
           continue;
@@ -405,6 +416,7 @@ class FrameClusters {
   std::vector<IcpTargetMemory> spare_targets_;              // grids of past clusters
   std::vector<std::uint8_t> wanted_;                        // collect()'s, by label
   std::vector<ClusterCloud> all_;                           // collect()'s clusters by label
+  std::vector<Eigen::AlignedBox3f> boxes_;                  // join_fragments()'s, per cluster
   bool crop_ = false;              // this frame's clusters may hold a hand before a body
   std::size_t cluster_count_ = 0;  // this frame's clusters, without their fronts
   bool geodesic_done_ = true;      // this frame's geodesic fronts made (or none wanted)
