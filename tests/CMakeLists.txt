@@ -18,6 +18,7 @@ set(handpose_thread_test_sources
 set(handpose_test_sources
   ${handpose_thread_test_sources}
   core/random_test.cpp
+  core/numeric_edges_test.cpp
   cloud/concept_test.cpp
   search/nn_grid_test.cpp
   registration/rigid_test.cpp

@@ -218,6 +218,10 @@ TEST_CASE("bad input: empty, all-NaN and cluster-free frames; odd template sets"
   EstimatorParams named = gesture_params();
   named.matcher.gestures = {"palm", "wave"};
   CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), named), Contains("wave"));
+  // A name the set has, but not as a gesture: an object cannot be a hand's pose.
+  named.matcher.gestures = {"palm", "ball"};
+  CHECK_THROWS_WITH(HandPoseEstimator(only({"palm", "ball"}), named),
+                    Contains("MatcherParams: \"ball\" is an object template, not a gesture one"));
   EstimatorParams bad = gesture_params();
   bad.matcher.loss.score = 0.0;
   CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), bad), Contains("LossParams: score"));
@@ -352,6 +356,29 @@ TEST_CASE("thresholds grow with depth as the Kinect's noise does (a hand at 2.5 
 
   p.noise_reference_depth = -1.0;
   CHECK_THROWS_AS(HandPoseEstimator(only({"palm"}), p), std::invalid_argument);
+  p.noise_reference_depth = 2.0;
+  for (const double bad : {0.5, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    p.max_noise_scale = bad;
+    CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), p), Contains("max_noise_scale"));
+  }
+  // A threshold that the farthest frame's scale would take out of its domain is refused now,
+  // not on the frame that needs it.
+  p.max_noise_scale = 25.0;
+  p.planes.ransac.distance_threshold = 1e307;
+  CHECK_THROWS_WITH(HandPoseEstimator(only({"palm"}), p), Contains("distance_threshold"));
+}
+
+TEST_CASE("a frame far beyond any camera's range is data, not a parameter error", "[matching]") {
+  // The hand frame moved out to a median depth near 1e160 m (a cloud in the wrong units): the
+  // depth scale of the thresholds stops at max_noise_scale instead of overflowing.
+  const auto frame = frame_of("palm", hs::canonical_view(1.8));
+  std::vector<Eigen::Vector3d> far;
+  for (const auto& q : frame)
+    far.push_back(q.cast<double>() * 1e160);
+  HandPoseEstimator est(only({"palm"}), gesture_params());
+  FrameResult r;
+  REQUIRE_NOTHROW(r = est.process(far));
+  CHECK(r.track("hand") == nullptr);
 }
 
 TEST_CASE("a table 2.5 m away, a smaller share of the frame, is still background", "[matching]") {

@@ -75,10 +75,18 @@ template <organized_point_cloud Cloud>
   return static_cast<std::size_t>(traits_of<Cloud>::height(c));
 }
 
-/// True when every coordinate is finite (Kinect holes are NaN).
+/// [m] The largest coordinate magnitude of a usable point: the squared distance of two such
+/// points (at most 12 times its square) stays finite even in float.
+inline constexpr double max_coordinate = 5e18;
+
+/// True when the point is usable: every coordinate finite and within +-max_coordinate. Every
+/// algorithm skips the other points (Kinect holes are NaN; a coordinate past 5e18 m, in no
+/// real cloud, would overflow a squared distance to infinity).
 template <class Vec>
 [[nodiscard]] bool is_finite_point(const Vec& p) {
-  return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+  using S = std::remove_cvref_t<decltype(p[0])>;
+  constexpr S bound = static_cast<S>(max_coordinate);
+  return std::abs(p[0]) <= bound && std::abs(p[1]) <= bound && std::abs(p[2]) <= bound;
 }
 
 }  // namespace handpose

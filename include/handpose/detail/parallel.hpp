@@ -8,16 +8,20 @@
 #include <cstddef>
 #include <cstdint>
 #include <mutex>
+#include <system_error>
 #include <thread>
 #include <vector>
 
 namespace handpose::detail {
 
-/// Number of workers for a num_threads parameter: 0 = all hardware threads, n = at most n.
+/// Number of workers for a num_threads parameter: 0 = all hardware threads, n = at most n and
+/// at most the hardware threads (more would only take turns on the same cores; the results do
+/// not depend on the count).
 [[nodiscard]] inline std::size_t worker_count(int num_threads) {
+  const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
   if (num_threads > 0)
-    return static_cast<std::size_t>(num_threads);
-  return std::max(1u, std::thread::hardware_concurrency());
+    return std::min(static_cast<std::size_t>(num_threads), cores);
+  return cores;
 }
 
 /// Workers kept for a run of many short parallel loops (an ICP's passes: spawning threads for
@@ -27,15 +31,16 @@ namespace handpose::detail {
 /// One loop at a time, from the thread that made the team.
 class ThreadTeam {
  public:
-  /// @throws std::system_error when a thread cannot be made (the ones made are stopped first)
+  /// Up to `workers` workers: the calling thread and helpers. A helper the system cannot make
+  /// (std::system_error) is done without: the blocks, hence the results, do not depend on
+  /// how many workers there are.
   explicit ThreadTeam(std::size_t workers) {
     try {
       helpers_.reserve(workers > 1 ? workers - 1 : 0);
       for (std::size_t w = 1; w < workers; ++w)
         helpers_.emplace_back([this] { serve(); });
-    } catch (...) {
-      stop();  // else the helpers already made would wait for work forever in their join
-      throw;
+    } catch (const std::system_error&) {
+      // Fewer helpers; the ones made serve as usual.
     }
   }
   ~ThreadTeam() { stop(); }  // the helpers join here (std::jthread)

@@ -44,6 +44,10 @@ struct EstimatorParams {
   double noise_reference_depth = 2.0;
   /// The frame's median depth is taken over at most this many finite points, at a fixed stride.
   std::size_t noise_samples = 1024;
+  /// The largest scale a frame's depth gives (25: a median depth of 10 m, past any depth
+  /// camera's range), so that a cloud in other units or far away is still searched with
+  /// parameters in their domain.
+  double max_noise_scale = 25.0;
   /// A clock to time the stages with (FrameResult::timings_ms); null: the timings stay 0.
   StageClock clock = nullptr;
 
@@ -57,6 +61,15 @@ struct EstimatorParams {
     }
     if (noise_samples < 1)
       throw std::invalid_argument("EstimatorParams: noise_samples must be >= 1");
+    if (!(max_noise_scale >= 1.0) || !std::isfinite(max_noise_scale))
+      throw std::invalid_argument("EstimatorParams: max_noise_scale must be >= 1 and finite");
+    // The farthest frame's parameters must be in their domain too.
+    RemovePlanesParams far_planes = planes;
+    far_planes.ransac.distance_threshold *= max_noise_scale;
+    DbscanParams far_clusters = clusters;
+    far_clusters.eps *= max_noise_scale;
+    far_planes.validate();
+    far_clusters.validate();
   }
 };
 
@@ -131,8 +144,8 @@ class HandPoseEstimator {
   }
 
  private:
-  // max(1, (median depth / noise_reference_depth)^2) over at most noise_samples finite points
-  // taken at a fixed stride.
+  // (median depth / noise_reference_depth)^2 within [1, max_noise_scale], the median over at
+  // most noise_samples finite points taken at a fixed stride.
   template <point_cloud Cloud>
   double noise_scale(const Cloud& cloud) {
     if (p_.noise_reference_depth <= 0.0)
@@ -150,7 +163,7 @@ class HandPoseEstimator {
     const auto mid = depths_.begin() + static_cast<std::ptrdiff_t>(depths_.size() / 2);
     std::nth_element(depths_.begin(), mid, depths_.end());
     const double r = *mid / p_.noise_reference_depth;
-    return std::max(1.0, r * r);
+    return std::clamp(r * r, 1.0, p_.max_noise_scale);
   }
 
   EstimatorParams p_;

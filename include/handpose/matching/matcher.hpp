@@ -341,6 +341,9 @@ class PoseMatcher {
     }
     for (const auto& n : names) {
       const Template& t = set_.at(n);  // throws for a missing name
+      if (t.kind != kind)
+        throw std::invalid_argument("MatcherParams: \"" + n + "\" is an " + kind_name(t.kind) +
+                                    " template, not a " + kind_name(kind) + " one");
       out.push_back(static_cast<std::size_t>(&t - set_.templates.data()));
     }
     return out;

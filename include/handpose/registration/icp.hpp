@@ -38,7 +38,9 @@ struct IcpScratch {
 /// @return  T_target_source, and at that pose: rmse over the correspondences, fitness (share
 ///          of finite model points with a correspondence within max_correspondence_distance).
 ///          Status::too_few_points (fewer than 3 model points or correspondences; the last
-///          pose is kept), Status::degenerate (a collinear model: the rotation is undetermined).
+///          pose is kept), Status::degenerate (a collinear model: the rotation is undetermined;
+///          an initial pose that is not finite; or one that moves the model so far that its
+///          squared distances overflow).
 /// @note    Convergence: the correspondences repeat (a fixed point: every further update
 ///          reproduces the pose), or the RMSE changes by less than `tolerance` (relative) while
 ///          no model point could move more than `motion_tolerance` in the iterations left at

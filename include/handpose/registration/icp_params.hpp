@@ -3,6 +3,7 @@
 #pragma once
 // ICP's parameters and result.
 
+#include <cmath>
 #include <cstddef>
 #include <limits>
 #include <stdexcept>
@@ -35,16 +36,16 @@ struct IcpParams {
   void validate() const {
     if (max_iterations < 0)
       throw std::invalid_argument("IcpParams: max_iterations must be >= 0");
-    if (!(tolerance >= 0.0))
-      throw std::invalid_argument("IcpParams: tolerance must be >= 0");
+    if (!(tolerance >= 0.0) || !std::isfinite(tolerance))
+      throw std::invalid_argument("IcpParams: tolerance must be >= 0 and finite");
     if (!(max_correspondence_distance > 0.0)) {
       throw std::invalid_argument("IcpParams: max_correspondence_distance must be > 0");
     }
     if (!(trim_fraction >= 0.0 && trim_fraction < 1.0)) {
       throw std::invalid_argument("IcpParams: trim_fraction must be in [0, 1)");
     }
-    if (!(motion_tolerance >= 0.0)) {
-      throw std::invalid_argument("IcpParams: motion_tolerance must be >= 0");
+    if (!(motion_tolerance >= 0.0) || !std::isfinite(motion_tolerance)) {
+      throw std::invalid_argument("IcpParams: motion_tolerance must be >= 0 and finite");
     }
     if (num_threads < 0)
       throw std::invalid_argument("IcpParams: num_threads must be >= 0");

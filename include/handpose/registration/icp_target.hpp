@@ -107,6 +107,10 @@ class IcpTarget {
     const std::size_t n = model.local.size();
     if (n < 3 || tree_->indexed_count() < 3)
       return result;  // too_few_points
+    if (!initial.matrix().allFinite()) {
+      result.status = Status::degenerate;  // no pose to start from
+      return result;
+    }
     ws.reset(n);
     const double max_d = p.max_correspondence_distance;
     const float max_d2 = std::isfinite(max_d) ? static_cast<float>(max_d * max_d * (1.0 + 1e-6))
@@ -140,6 +144,10 @@ class IcpTarget {
                                 : std::numeric_limits<double>::infinity();
       if (s.count < 3) {
         result.status = Status::too_few_points;
+        return result;
+      }
+      if (!std::isfinite(result.rmse)) {
+        result.status = Status::degenerate;  // the pose took the model out of float's range
         return result;
       }
       result.status = Status::ok;

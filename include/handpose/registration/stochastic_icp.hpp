@@ -72,6 +72,15 @@ struct StochasticIcpParams {
     if (screen_iterations < 1) {
       throw std::invalid_argument("StochasticIcpParams: screen_iterations must be >= 1");
     }
+    // Its own names for the fields it passes on to IcpParams.
+    if (!(tolerance >= 0.0) || !std::isfinite(tolerance))
+      throw std::invalid_argument("StochasticIcpParams: tolerance must be >= 0 and finite");
+    if (!(max_correspondence_distance > 0.0)) {
+      throw std::invalid_argument("StochasticIcpParams: max_correspondence_distance must be > 0");
+    }
+    if (!(motion_tolerance >= 0.0) || !std::isfinite(motion_tolerance)) {
+      throw std::invalid_argument("StochasticIcpParams: motion_tolerance must be >= 0 and finite");
+    }
     icp_params(0).validate();
   }
 

@@ -92,9 +92,9 @@ class NnGridLayout {
   }
 
   // floor without a libm call (std::floor is one on baseline x86-64, which lacks SSE4.1);
-  // clamped so that far-away queries cannot overflow the int.
+  // clamped so that far-away queries cannot overflow the int, and NaN taken as far below.
   [[nodiscard]] static int floor_int(float v) {
-    const float c = std::clamp(v, -1e8f, 1e8f);
+    const float c = v > -1e8f ? std::min(v, 1e8f) : -1e8f;
     const int i = static_cast<int>(c);
     return i - (c < static_cast<float>(i) ? 1 : 0);
   }
