@@ -50,6 +50,11 @@ add_executable(handpose_thread_tests EXCLUDE_FROM_ALL ${handpose_thread_test_sou
 handpose_test_target(handpose_thread_tests)
 catch_discover_tests(handpose_tests)
 
+# The readers' memory, counted by replacing operator new: an executable of its own.
+add_executable(handpose_io_memory_tests io/io_memory_test.cpp)
+handpose_test_target(handpose_io_memory_tests)
+catch_discover_tests(handpose_io_memory_tests)
+
 # Writes the golden traces the tests compare against (tests/golden/record_golden.cpp).
 add_executable(handpose_golden_record golden/record_golden.cpp)
 target_include_directories(handpose_golden_record PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}

@@ -53,10 +53,19 @@ inline DepthCloud depth_to_cloud(const Image& img, const DepthParams& p,
   if (p.encoding == DepthEncoding::u16 && img.channels != 1)
     throw std::invalid_argument(name + ": u16 depth needs a 1-channel image, this has " +
                                 std::to_string(img.channels) + " (try --depth-encoding nyu)");
+  if (p.encoding == DepthEncoding::u16 && img.bit_depth != 16)
+    throw std::invalid_argument(name + ": u16 depth needs 16-bit samples, this image has " +
+                                std::to_string(img.bit_depth) + "-bit ones");
   if (p.encoding == DepthEncoding::nyu && (img.channels < 3 || img.bit_depth != 8))
     throw std::invalid_argument(name + ": nyu depth needs an 8-bit RGB image");
-  if (!(p.intrinsics.fx > 0.0) || !(p.intrinsics.fy > 0.0) || !(p.scale > 0.0))
-    throw std::invalid_argument(name + ": fx, fy and the depth scale must be > 0");
+  const Intrinsics& k = p.intrinsics;
+  if (!(k.fx > 0.0) || !(k.fy > 0.0) || !(p.scale > 0.0) || !std::isfinite(k.fx) ||
+      !std::isfinite(k.fy) || !std::isfinite(k.cx) || !std::isfinite(k.cy) ||
+      !std::isfinite(p.scale))
+    throw std::invalid_argument(name + ": fx, fy and the depth scale must be > 0 and finite, " +
+                                "cx and cy finite");
+  if (!(p.min_depth >= 0.0) || !(p.max_depth > p.min_depth))
+    throw std::invalid_argument(name + ": need 0 <= min_depth < max_depth");
   DepthCloud out;
   out.width = img.width;
   out.height = img.height;

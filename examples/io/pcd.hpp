@@ -7,6 +7,7 @@
 // input throws std::runtime_error naming the file and what is wrong.
 
 #include <algorithm>
+#include <charconv>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -67,59 +68,82 @@ inline std::vector<std::uint8_t> lzf_decompress(const std::uint8_t* in, std::siz
   return out;
 }
 
-/// Parses a PCD file held in memory; `path` names it in errors.
+/// Parses a PCD file held in memory; `path` names it in errors. Nothing is allocated before
+/// the header's sizes are checked against what the file holds.
 inline Pcd parse_pcd(const std::string& bytes, const std::string& path = "pcd") {
-  std::istringstream in(bytes, std::ios::binary);
   Pcd pcd;
   std::vector<std::string> fields;
   std::vector<int> sizes, counts;
   std::vector<char> types;
   std::size_t points = 0;
   std::string kind;
-  std::string line;
-  while (std::getline(in, line)) {
+  std::size_t pos = 0, line_no = 0;
+  const auto fail = [&](const std::string& what) { return std::runtime_error(path + ": " + what); };
+  const auto fail_at = [&](const std::string& what) {
+    return fail("line " + std::to_string(line_no) + ": " + what);
+  };
+  // The next line (without its end), or false at the end of the file.
+  const auto next_line = [&](std::string& line) {
+    if (pos >= bytes.size())
+      return false;
+    const std::size_t end = std::min(bytes.find('\n', pos), bytes.size());
+    line.assign(bytes, pos, end - pos);
+    pos = end + 1;
+    ++line_no;
     if (!line.empty() && line.back() == '\r')
       line.pop_back();
+    return true;
+  };
+  for (std::string line; next_line(line);) {
     if (line.empty() || line[0] == '#')
       continue;
     std::istringstream ls(line);
     std::string key;
     ls >> key;
+    // A header value, read whole as what it is.
+    const auto whole = [&](auto& out) {
+      std::string w;
+      if (!(ls >> w))
+        throw fail_at(key + " needs a value");
+      const auto [end, ec] = std::from_chars(w.data(), w.data() + w.size(), out);
+      if (ec != std::errc() || end != w.data() + w.size())
+        throw fail_at(key + " needs whole numbers, not '" + w + "'");
+    };
     if (key == "FIELDS") {
       for (std::string f; ls >> f;)
         fields.push_back(f);
-    } else if (key == "SIZE") {
-      for (int v; ls >> v;)
-        sizes.push_back(v);
+    } else if (key == "SIZE" || key == "COUNT") {
+      auto& to = key == "SIZE" ? sizes : counts;
+      while (ls >> std::ws, !ls.eof())
+        whole(to.emplace_back());
     } else if (key == "TYPE") {
       for (char v; ls >> v;)
         types.push_back(v);
-    } else if (key == "COUNT") {
-      for (int v; ls >> v;)
-        counts.push_back(v);
     } else if (key == "WIDTH") {
-      ls >> pcd.width;
+      whole(pcd.width);
     } else if (key == "HEIGHT") {
-      ls >> pcd.height;
+      whole(pcd.height);
     } else if (key == "POINTS") {
-      ls >> points;
+      whole(points);
     } else if (key == "DATA") {
       ls >> kind;
       break;
     }
   }
   if (kind.empty())
-    throw std::runtime_error(path + ": not a PCD file (no DATA line)");
+    throw fail("not a PCD file (no DATA line)");
+  if (kind != "ascii" && kind != "binary" && kind != "binary_compressed")
+    throw fail("unknown DATA kind '" + kind + "'");
   if (counts.empty())
     counts.assign(fields.size(), 1);
   if (sizes.size() != fields.size() || types.size() != fields.size() ||
       counts.size() != fields.size()) {
-    throw std::runtime_error(path + ": FIELDS, SIZE, TYPE and COUNT disagree");
+    throw fail("FIELDS, SIZE, TYPE and COUNT disagree");
   }
   for (std::size_t f = 0; f < fields.size(); ++f) {
     if ((sizes[f] != 1 && sizes[f] != 2 && sizes[f] != 4 && sizes[f] != 8) || counts[f] < 1 ||
         counts[f] > 4096)
-      throw std::runtime_error(path + ": bad SIZE or COUNT of field " + fields[f]);
+      throw fail("bad SIZE or COUNT of field " + fields[f]);
   }
   // Byte offset of each field in a record, and the column of each in an ASCII line.
   std::vector<std::size_t> offset(fields.size()), column(fields.size());
@@ -135,13 +159,13 @@ inline Pcd parse_pcd(const std::string& bytes, const std::string& path = "pcd") 
     for (int a = 0; a < 3; ++a) {
       if (fields[f] == std::string(1, static_cast<char>('x' + a))) {
         if (types[f] != 'F' || (sizes[f] != 4 && sizes[f] != 8))
-          throw std::runtime_error(path + ": x y z must be floating point");
+          throw fail("x y z must be floating point");
         xyz[a] = static_cast<int>(f);
       }
     }
   }
   if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0)
-    throw std::runtime_error(path + ": no x y z fields");
+    throw fail("no x y z fields");
   const auto value = [&](const std::uint8_t* p, int f) {
     if (sizes[static_cast<std::size_t>(f)] == 4) {
       float v;
@@ -159,78 +183,92 @@ inline Pcd parse_pcd(const std::string& bytes, const std::string& path = "pcd") 
     pcd.height = 1;
   }
   // No allocation beyond what the file can hold (a hostile POINTS line).
-  const auto left = static_cast<std::size_t>(
-      bytes.size() - std::min<std::size_t>(bytes.size(), static_cast<std::size_t>(in.tellg())));
-  if (kind == "ascii" ? points > left / (2 * std::max<std::size_t>(columns, 1))
-                      : (kind == "binary" && step > 0 && points > left / step)) {
-    throw std::runtime_error(path + ": truncated data (POINTS " + std::to_string(points) +
-                             " is more than the file holds)");
-  }
+  const std::size_t left = bytes.size() - std::min(pos, bytes.size());
+  const auto* data =
+      reinterpret_cast<const std::uint8_t*>(bytes.data()) + std::min(pos, bytes.size());
+  const auto too_many = [&] {
+    return fail("truncated data (POINTS " + std::to_string(points) +
+                " is more than the file holds)");
+  };
+  if (kind == "ascii" && points > left / (2 * std::max<std::size_t>(columns, 1)))
+    throw too_many();
+  if (kind == "binary" && step > 0 && points > left / step)
+    throw too_many();
   if (step == 0 || points > (std::size_t{1} << 28))
-    throw std::runtime_error(path + ": bad POINTS or field sizes");
+    throw fail("bad POINTS or field sizes");
+  std::uint32_t packed = 0, unpacked = 0;
+  if (kind == "binary_compressed") {
+    if (left < 8)
+      throw fail("truncated compressed header");
+    std::memcpy(&packed, data, 4);
+    std::memcpy(&unpacked, data + 4, 4);
+    if (left - 8 < packed)
+      throw fail("truncated compressed data");
+    // LZF expands at most about 132-fold; the header must agree with POINTS and SIZE.
+    if (unpacked != points * step || unpacked > 133.0 * packed + 64.0)
+      throw fail("compressed sizes do not fit the header");
+  }
   pcd.points.resize(points);
   if (kind == "ascii") {
+    std::string line;
     std::vector<std::string> tok(columns);
     for (std::size_t i = 0; i < points; ++i) {
-      if (!std::getline(in, line))
-        throw std::runtime_error(path + ": truncated data");
+      if (!next_line(line))
+        throw fail("truncated data (" + std::to_string(i) + " of " + std::to_string(points) +
+                   " points)");
       std::istringstream ls(line);
       for (auto& t : tok) {
         if (!(ls >> t))
-          throw std::runtime_error(path + ": short data line");
+          throw fail_at("short data line");
       }
-      for (int a = 0; a < 3; ++a)
-        pcd.points[i][a] = std::stof(tok[column[static_cast<std::size_t>(xyz[a])]]);
-    }
-  } else if (kind == "binary" || kind == "binary_compressed") {
-    std::vector<std::uint8_t> raw((std::istreambuf_iterator<char>(in)),
-                                  std::istreambuf_iterator<char>());
-    std::vector<std::uint8_t> data;
-    if (kind == "binary") {
-      if (raw.size() < points * step)
-        throw std::runtime_error(path + ": truncated data");
-      for (std::size_t i = 0; i < points; ++i) {
-        for (int a = 0; a < 3; ++a) {
-          pcd.points[i][a] =
-              value(raw.data() + i * step + offset[static_cast<std::size_t>(xyz[a])], xyz[a]);
-        }
-      }
-    } else {
-      if (raw.size() < 8)
-        throw std::runtime_error(path + ": truncated compressed header");
-      std::uint32_t packed = 0, unpacked = 0;
-      std::memcpy(&packed, raw.data(), 4);
-      std::memcpy(&unpacked, raw.data() + 4, 4);
-      if (raw.size() < 8 + static_cast<std::size_t>(packed))
-        throw std::runtime_error(path + ": truncated compressed data");
-      // LZF expands at most about 132-fold; the header must agree with POINTS and SIZE.
-      if (unpacked != points * step || unpacked > 133.0 * packed + 64.0)
-        throw std::runtime_error(path + ": compressed sizes do not fit the header");
-      data = lzf_decompress(raw.data() + 8, packed, unpacked);
-      if (data.size() < points * step)
-        throw std::runtime_error(path + ": compressed data too short");
-      // Field-major: all points' values of field 0, then field 1, ...
       for (int a = 0; a < 3; ++a) {
-        const auto f = static_cast<std::size_t>(xyz[a]);
-        const std::size_t base = offset[f] * points;
-        const auto width = static_cast<std::size_t>(sizes[f] * counts[f]);
-        for (std::size_t i = 0; i < points; ++i)
-          pcd.points[i][a] = value(data.data() + base + i * width, xyz[a]);
+        const std::string& t = tok[column[static_cast<std::size_t>(xyz[a])]];
+        float v = 0.0f;
+        const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+        if (ec != std::errc() || end != t.data() + t.size())
+          throw fail_at("expected a number in field " + fields[static_cast<std::size_t>(xyz[a])] +
+                        ", not '" + t + "'");
+        pcd.points[i][a] = v;
       }
+    }
+  } else if (kind == "binary") {
+    for (std::size_t i = 0; i < points; ++i) {
+      for (int a = 0; a < 3; ++a)
+        pcd.points[i][a] =
+            value(data + i * step + offset[static_cast<std::size_t>(xyz[a])], xyz[a]);
     }
   } else {
-    throw std::runtime_error(path + ": unknown DATA kind '" + kind + "'");
+    std::vector<std::uint8_t> unpacked_data;
+    try {
+      unpacked_data = lzf_decompress(data + 8, packed, unpacked);
+    } catch (const std::runtime_error& e) {
+      throw fail(std::string(e.what()) + " (corrupt binary_compressed data)");
+    }
+    // Field-major: all points' values of field 0, then field 1, ...
+    for (int a = 0; a < 3; ++a) {
+      const auto f = static_cast<std::size_t>(xyz[a]);
+      const std::size_t base = offset[f] * points;
+      const auto width = static_cast<std::size_t>(sizes[f] * counts[f]);
+      for (std::size_t i = 0; i < points; ++i)
+        pcd.points[i][a] = value(unpacked_data.data() + base + i * width, xyz[a]);
+    }
   }
   return pcd;
 }
 
-/// Reads a PCD file.
+/// Reads a PCD file. Memory: the file and the points (and, compressed, its unpacked data).
 inline Pcd read_pcd(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in)
     throw std::runtime_error(path + ": cannot open");
-  return parse_pcd(
-      std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()), path);
+  const std::streamoff size = in.tellg();
+  if (size < 0)
+    throw std::runtime_error(path + ": cannot read (not a regular file?)");
+  std::string bytes(static_cast<std::size_t>(size), '\0');
+  in.seekg(0);
+  if (!in.read(bytes.data(), size))
+    throw std::runtime_error(path + ": cannot read");
+  return parse_pcd(bytes, path);
 }
 
 }  // namespace handpose::io

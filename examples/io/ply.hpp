@@ -6,9 +6,11 @@
 // vertex properties and skips every other element (faces, lists, ...). Writes x y z clouds.
 // Malformed input throws std::runtime_error naming the file and what is wrong.
 
+#include <algorithm>
 #include <array>
 #include <bit>
-#include <utility>
+#include <cctype>
+#include <charconv>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -16,6 +18,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -60,6 +64,63 @@ inline bool ply_type(const std::string& t, int& size, bool& is_float, bool& is_s
   }
   return false;
 }
+
+/// The ASCII body of a PLY: whitespace-separated numbers, read in place (no copy), each
+/// parsed whole (std::from_chars: `nan` and `inf`, which write_ply writes for holes, too).
+class PlyText {
+ public:
+  PlyText(std::span<const std::uint8_t> file, std::size_t pos, std::string path)
+      : file_(file), pos_(pos), path_(std::move(path)) {
+    for (std::size_t k = 0; k < std::min(pos, file.size()); ++k)
+      line_ += file[k] == '\n' ? 1 : 0;
+    ++line_;  // lines count from 1
+  }
+  [[nodiscard]] std::size_t offset() const { return pos_; }
+
+  /// The next number of element `element`.
+  double number(const std::string& element) {
+    std::string_view t = token(element);
+    if (t.size() > 1 && t[0] == '+')
+      t.remove_prefix(1);  // from_chars reads no plus sign; printf's %+g writes one
+    double v = 0.0;
+    const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (ec != std::errc() || end != t.data() + t.size())
+      throw error("expected a number in element " + element + ", not '" + std::string(t) + "'");
+    return v;
+  }
+  /// The next list count of element `element`: a whole number no larger than the items the
+  /// rest of the file could hold.
+  std::size_t count(const std::string& element) {
+    const std::string_view t = token(element);
+    std::size_t n = 0;
+    const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), n);
+    if (ec != std::errc() || end != t.data() + t.size())
+      throw error("expected a list count in element " + element + ", not '" + std::string(t) + "'");
+    if (n > (file_.size() - pos_) / 2)
+      throw error("list count " + std::string(t) + " in element " + element +
+                  " is more than the file holds");
+    return n;
+  }
+
+ private:
+  std::string_view token(const std::string& element) {
+    while (pos_ < file_.size() && std::isspace(file_[pos_]) != 0)
+      line_ += file_[pos_++] == '\n' ? 1 : 0;
+    const std::size_t start = pos_;
+    while (pos_ < file_.size() && std::isspace(file_[pos_]) == 0)
+      ++pos_;
+    if (pos_ == start)
+      throw error("data ends early (element " + element + ")");
+    return {reinterpret_cast<const char*>(file_.data()) + start, pos_ - start};
+  }
+  [[nodiscard]] std::runtime_error error(const std::string& what) const {
+    return std::runtime_error(path_ + ": line " + std::to_string(line_) + ": " + what);
+  }
+  std::span<const std::uint8_t> file_;
+  std::size_t pos_;
+  std::string path_;
+  std::size_t line_ = 0;
+};
 
 }  // namespace detail
 
@@ -148,9 +209,7 @@ inline std::vector<Eigen::Vector3f> parse_ply(std::span<const std::uint8_t> file
   };
   std::vector<Eigen::Vector3f> points;
   bool have_vertex = false;
-  std::istringstream text;
-  if (ascii)
-    text.str(std::string(file.begin() + static_cast<std::ptrdiff_t>(pos), file.end()));
+  detail::PlyText text(file, pos, path);
   for (const auto& e : elements) {
     const bool vertex = e.name == "vertex";
     int xyz[3] = {-1, -1, -1};
@@ -169,14 +228,20 @@ inline std::vector<Eigen::Vector3f> parse_ply(std::span<const std::uint8_t> file
         if (!p.is_float || p.count_size != 0)
           throw fail("vertex x y z must be float or double");
       }
-      // Every vertex takes at least this many bytes: no allocation beyond what the file holds.
-      std::size_t least = 0;
-      for (const auto& p : e.properties)
-        least += ascii ? 2 : static_cast<std::size_t>(p.count_size > 0 ? p.count_size : p.size);
-      if (least > 0 && e.count > (file.size() - std::min(pos, file.size())) / least)
-        throw fail("vertex count " + std::to_string(e.count) + " is more than the file holds");
-      points.resize(e.count);
     }
+    if (e.properties.empty())
+      continue;  // items of no bytes: nothing to read, whatever the count says
+    // Every item takes at least this many bytes: no allocation or loop beyond what the file
+    // holds.
+    std::size_t least = 0;
+    for (const auto& p : e.properties)
+      least += ascii ? 2 : static_cast<std::size_t>(p.count_size > 0 ? p.count_size : p.size);
+    const std::size_t left = file.size() - std::min(ascii ? text.offset() : pos, file.size());
+    if (e.count > left / least)
+      throw fail("element " + e.name + ": count " + std::to_string(e.count) +
+                 " is more than the file holds");
+    if (vertex)
+      points.resize(e.count);
     for (std::size_t i = 0; i < e.count; ++i) {
       for (std::size_t k = 0; k < e.properties.size(); ++k) {
         const auto& p = e.properties[k];
@@ -184,17 +249,10 @@ inline std::vector<Eigen::Vector3f> parse_ply(std::span<const std::uint8_t> file
         for (int a = 0; a < 3; ++a)
           axis = vertex && xyz[a] == static_cast<int>(k) ? a : axis;
         if (ascii) {
+          const std::size_t items = p.count_size > 0 ? text.count(e.name) : 1;
           double v = 0.0;
-          std::size_t items = 1;
-          if (p.count_size > 0) {
-            if (!(text >> v))
-              throw fail("data ends early (element " + e.name + ")");
-            items = static_cast<std::size_t>(v);
-          }
-          for (std::size_t n = 0; n < items; ++n) {
-            if (!(text >> v))
-              throw fail("data ends early (element " + e.name + ")");
-          }
+          for (std::size_t n = 0; n < items; ++n)
+            v = text.number(e.name);
           if (axis >= 0)
             points[i][axis] = static_cast<float>(v);
           continue;

@@ -39,12 +39,20 @@ struct Image {
 
 namespace detail {
 
-/// Reads a whole file; throws naming it when it cannot be opened.
+/// Reads a whole file into memory of exactly its size; throws naming it when it cannot be
+/// opened or read.
 inline std::vector<std::uint8_t> read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in)
     throw std::runtime_error(path + ": cannot open");
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const std::streamoff size = in.tellg();
+  if (size < 0)
+    throw std::runtime_error(path + ": cannot read (not a regular file?)");
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
+  in.seekg(0);
+  if (!in.read(reinterpret_cast<char*>(bytes.data()), size))
+    throw std::runtime_error(path + ": cannot read");
+  return bytes;
 }
 
 /// DEFLATE (RFC 1951) inside a zlib wrapper (RFC 1950).
@@ -52,10 +60,11 @@ class Inflater {
  public:
   Inflater(std::span<const std::uint8_t> in, std::string name) : in_(in), name_(std::move(name)) {}
 
-  /// Inflates the whole stream; more output than `limit` bytes is an error (a bomb).
+  /// Inflates the whole stream; more output than `limit` bytes is an error (a bomb). The
+  /// output is reserved at `limit` once (no growth by doubling), so the caller bounds it.
   std::vector<std::uint8_t> run(std::size_t limit) {
     limit_ = limit;
-    out_.reserve(std::min<std::size_t>(limit, in_.size() * 4 + 1024));
+    out_.reserve(limit);
     if (in_.size() < 6)
       fail("zlib stream too short");
     const unsigned cmf = in_[0], flg = in_[1];
@@ -296,8 +305,22 @@ inline std::uint32_t be32(const std::uint8_t* p) {
 
 }  // namespace detail
 
-/// Decodes a PNG held in memory; `name` is used in error messages.
-inline Image decode_png(std::span<const std::uint8_t> file, const std::string& name = "png") {
+/// What decode_png() accepts: the pixels of a depth image, not a hostile header's gigabytes.
+struct PngLimits {
+  /// At most this many pixels: 2^24 (4096 x 4096) holds a depth image registered to a 4K
+  /// colour camera, more than any depth sensor gives; raise it for larger images.
+  std::int64_t max_pixels = std::int64_t{1} << 24;
+};
+
+/// DEFLATE's largest expansion: a 258-byte match costs at least two bits (RFC 1951).
+inline constexpr std::size_t max_inflate_ratio = 1032;
+
+/// Decodes a PNG held in memory; `name` is used in error messages. Memory: the decoded
+/// image, its filtered rows (the same size again, plus a byte a row) and a copy of the
+/// compressed data; image sizes past `limits` or past what the compressed data can hold are
+/// refused before anything is decoded.
+inline Image decode_png(std::span<const std::uint8_t> file, const std::string& name = "png",
+                        const PngLimits& limits = {}) {
   static constexpr std::uint8_t signature[8] = {137, 80, 78, 71, 13, 10, 26, 10};
   const auto fail = [&](const std::string& what) -> void {
     throw std::runtime_error(name + ": " + what);
@@ -330,10 +353,12 @@ inline Image decode_png(std::span<const std::uint8_t> file, const std::string& n
         fail("unknown compression or filter method");
       if (body[12] != 0)
         fail("interlaced PNGs are not supported");
-      // At most 2^26 pixels (8192 x 8192): a depth image, not a hostile header's gigabytes.
-      if (img.width <= 0 || img.height <= 0 || img.width > 1 << 16 || img.height > 1 << 16 ||
-          static_cast<std::int64_t>(img.width) * img.height > std::int64_t{1} << 26)
-        fail("bad or too large image size");
+      if (img.width <= 0 || img.height <= 0 || img.width > 1 << 16 || img.height > 1 << 16)
+        fail("bad image size");
+      if (static_cast<std::int64_t>(img.width) * img.height > limits.max_pixels)
+        fail(std::to_string(img.width) + " x " + std::to_string(img.height) +
+             " pixels are more than the " + std::to_string(limits.max_pixels) +
+             " allowed (PngLimits::max_pixels)");
     } else if (t == "IDAT") {
       idat.insert(idat.end(), body.begin(), body.end());
     } else if (t == "IEND") {
@@ -368,6 +393,9 @@ inline Image decode_png(std::span<const std::uint8_t> file, const std::string& n
   const std::size_t bpp = static_cast<std::size_t>(img.channels * img.bit_depth / 8);
   const std::size_t stride = bpp * static_cast<std::size_t>(img.width);
   const auto h = static_cast<std::size_t>(img.height);
+  if (h * (stride + 1) > max_inflate_ratio * idat.size() + 1024)
+    fail("image data too short for a " + std::to_string(img.width) + " x " +
+         std::to_string(img.height) + " image");
   std::vector<std::uint8_t> raw = detail::Inflater(idat, name).run(h * (stride + 1));
   if (raw.size() != h * (stride + 1))
     fail("image data has the wrong size for its header");
@@ -420,9 +448,9 @@ inline Image decode_png(std::span<const std::uint8_t> file, const std::string& n
 }
 
 /// Reads a PNG file (see decode_png).
-inline Image read_png(const std::string& path) {
+inline Image read_png(const std::string& path, const PngLimits& limits = {}) {
   const std::vector<std::uint8_t> file = detail::read_file(path);
-  return decode_png(file, path);
+  return decode_png(file, path, limits);
 }
 
 /// Encodes 8-bit RGB (channels = 3) or grey (channels = 1) pixels, row-major, as a PNG with
@@ -488,6 +516,7 @@ inline void write_png(const std::string& path, int width, int height, int channe
   std::ofstream out(path, std::ios::binary);
   out.write(reinterpret_cast<const char*>(bytes.data()),
             static_cast<std::streamsize>(bytes.size()));
+  out.flush();
   if (!out)
     throw std::runtime_error(path + ": cannot write");
 }

@@ -164,6 +164,19 @@ TEST_CASE("depth images back-project as SOURCES.md says", "[io][real]") {
   CHECK_THROWS_WITH(
       io::depth_to_cloud(io::read_png(ht::real_data("nyu_hand/depth_1_0000001.png")), p),
       Contains("nyu"));
+  // An 8-bit grey image is no 16-bit depth (128 would be a wall at 0.128 m).
+  io::Image grey8 = flat;
+  grey8.bit_depth = 8;
+  grey8.samples.assign(20000, 128);
+  CHECK_THROWS_WITH(io::depth_to_cloud(grey8, {}), Contains("u16 depth needs 16-bit samples"));
+  // Intrinsics and scales that are not finite, and an empty depth range, are refused.
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const io::DepthParams bad :
+       {io::DepthParams{.intrinsics = {inf, 525, 319.5, 239.5}},
+        io::DepthParams{.intrinsics = {525, 525, std::nan(""), 239.5}},
+        io::DepthParams{.scale = inf}, io::DepthParams{.min_depth = 1.0, .max_depth = 1.0},
+        io::DepthParams{.max_depth = -1.0}})
+    CHECK_THROWS_AS(io::depth_to_cloud(flat, bad), std::invalid_argument);
 }
 
 TEST_CASE("PLY: ASCII, little- and big-endian round trips", "[io]") {
@@ -180,6 +193,33 @@ TEST_CASE("PLY: ASCII, little- and big-endian round trips", "[io]") {
     for (std::size_t i = 0; i < pts.size(); ++i)
       REQUIRE(back[i] == pts[i]);
   }
+  // Holes (NaN) and infinities come back as written, in every format, and the coloured
+  // writer's file reads back too.
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<Eigen::Vector3f> holes = {{nan, nan, nan}, {0.5f, -inf, inf}, {1e-30f, -0.0f, 3e38f}};
+  const auto same = [](const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+    for (int k = 0; k < 3; ++k) {
+      if (!(a[k] == b[k] || (std::isnan(a[k]) && std::isnan(b[k]))))
+        return false;
+    }
+    return true;
+  };
+  for (const auto f : {io::PlyFormat::ascii, io::PlyFormat::binary_little_endian,
+                       io::PlyFormat::binary_big_endian}) {
+    const std::string path = temp_path("holes.ply");
+    io::write_ply(path, holes, f);
+    const auto back = io::read_ply(path);
+    REQUIRE(back.size() == holes.size());
+    for (std::size_t i = 0; i < holes.size(); ++i)
+      CHECK(same(back[i], holes[i]));
+  }
+  const std::string coloured = temp_path("coloured.ply");
+  io::write_ply_colored(coloured, holes, {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}});
+  const auto back = io::read_ply(coloured);
+  REQUIRE(back.size() == holes.size());
+  for (std::size_t i = 0; i < holes.size(); ++i)
+    CHECK(same(back[i], holes[i]));
 }
 
 TEST_CASE("PLY: x y z found among other properties and elements", "[io]") {
@@ -259,6 +299,40 @@ TEST_CASE("PLY: broken files give one clear error naming the file", "[io][edge]"
       "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
       "property float z\nend_header\n1 2 3 4\n          \n",
       "ends early");
+  // ASCII numbers are read whole: a word is no number, and the error names its line.
+  const std::string ascii_head =
+      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n";
+  fails_with(ascii_head + "1 2 3\n4 abc 6\n",
+             "line 9: expected a number in element vertex, not 'abc'");
+  fails_with(ascii_head + "1 2 3\n4 5 6x\n", "not '6x'");
+  // A list count is a whole number the rest of the file could hold (1e30 is not cast).
+  const std::string list_head =
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int idx\nend_header\n1 2 3\n";
+  fails_with(list_head + "1e30 0 1 2\n", "expected a list count in element face, not '1e30'");
+  fails_with(list_head + "-3 0 1 2\n", "expected a list count");
+  fails_with(list_head + "99999999999 0 1 2\n", "is more than the file holds");
+  // Counts past what the file holds are refused for every element, not only the vertices.
+  fails_with(
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 18446744073709551615\n"
+      "property list uchar int idx\nend_header\n" +
+          std::string(16, '\0'),
+      "element face: count 18446744073709551615 is more than the file holds");
+}
+
+TEST_CASE("PLY: an element without properties is skipped whatever its count", "[io][edge]") {
+  // 2^64 - 1 items of no bytes: nothing to read, not 2^64 turns of a loop.
+  const std::string path = temp_path("empty_element.ply");
+  write_text(path,
+             "ply\nformat binary_little_endian 1.0\nelement nothing 18446744073709551615\n"
+             "element vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+             "end_header\n" +
+                 std::string(12, '\0'));
+  const auto pts = io::read_ply(path);
+  REQUIRE(pts.size() == 1);
+  CHECK(pts[0] == Eigen::Vector3f::Zero());
 }
 
 TEST_CASE("PCD: broken files give one clear error naming the file", "[io][edge]") {
@@ -288,6 +362,24 @@ TEST_CASE("PCD: broken files give one clear error naming the file", "[io][edge]"
                          "DATA binary_compressed\n") +
                  std::string("\x04\x00\x00\x00\xb0\x04\x00\x00\x00\x00\x00\x00", 12),
              "compressed sizes");
+  // A compressed header claiming 2^28 - 1 points is refused before anything is allocated
+  // for them (its sizes cannot fit the few bytes that follow).
+  fails_with(std::string("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 268435455\n"
+                         "DATA binary_compressed\n") +
+                 std::string("\x04\x00\x00\x00\xf4\xff\xff\xbf\x00\x00\x00\x00", 12),
+             "compressed sizes do not fit the header");
+  // Corrupt LZF data names the file.
+  fails_with(std::string("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\n"
+                         "DATA binary_compressed\n") +
+                 std::string("\x02\x00\x00\x00\x0c\x00\x00\x00\x20\x05", 10),
+             "lzf: reference before the start of the output");
+  // ASCII numbers are read whole; the error names the line and the field.
+  fails_with("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 2\nDATA ascii\n1 2 3\n4 abc 6\n",
+             "line 7: expected a number in field y, not 'abc'");
+  fails_with("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1e3\nDATA ascii\n1 2 3\n",
+             "line 4: POINTS needs whole numbers, not '1e3'");
+  fails_with("FIELDS x y z\nSIZE 4 4 four\nTYPE F F F\nPOINTS 1\nDATA ascii\n1 2 3\n",
+             "line 2: SIZE needs whole numbers, not 'four'");
   // An organised cloud keeps its layout and its holes.
   write_text(path,
              "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 2\nPOINTS 4\nDATA ascii\n"
