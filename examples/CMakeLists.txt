@@ -71,6 +71,14 @@ if(HANDPOSE_BUILD_TESTS)
   add_test(NAME track_kinect_bad_arguments
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/bad
                    -DCASE=bad -P ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect.cmake)
+  # One error path (issue 23): a failure part way keeps the frames before it; write errors.
+  add_test(NAME track_kinect_failures
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/failures
+                   -DCASE=failures -P ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect.cmake)
+  add_test(NAME track_kinect_killed
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect_kill.sh
+                   $<TARGET_FILE:track_kinect> ${_tk_dir}/killed ${CMAKE_COMMAND}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/check_json_lines.cmake)
 endif()
 
 # Short examples: segmentation of a file, the templates as PLY, ICP of two files.
@@ -94,4 +102,9 @@ if(HANDPOSE_BUILD_TESTS)
                    ${_real}/3dmatch_redkitchen/cloud_bin_0.ply
                    --truth ${_real}/3dmatch_redkitchen/gt.log 0 1)
   set_tests_properties(example_register_pair PROPERTIES PASS_REGULAR_EXPRESSION "icp: ok")
+  add_test(NAME example_small_programs_bad_input
+           COMMAND ${CMAKE_COMMAND} -DSEGMENT=$<TARGET_FILE:segment_scene>
+                   -DREGISTER=$<TARGET_FILE:register_pair> -DDATA=${_real}
+                   -DDIR=${CMAKE_CURRENT_BINARY_DIR}/small_programs_test
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/check_small_programs.cmake)
 endif()

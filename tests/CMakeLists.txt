@@ -31,7 +31,8 @@ set(handpose_test_sources
   matching/real_data_test.cpp
   matching/parts_test.cpp
   golden/golden_trace_test.cpp
-  io/io_test.cpp)
+  io/io_test.cpp
+  examples/failure_test.cpp)
 
 function(handpose_test_target name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}

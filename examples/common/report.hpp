@@ -144,6 +144,9 @@ inline void write_svg_xy(const std::string& path, const std::string& title,
     out << buf << svg_escape(series[s].name) << "</text>\n";
   }
   out << "</svg>\n";
+  out.flush();
+  if (!out)
+    throw std::runtime_error(path + ": cannot write");
 }
 
 /// Per-frame series (x = the frame index) on linear axes.

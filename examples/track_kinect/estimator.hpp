@@ -17,8 +17,8 @@ namespace track_kinect {
 
 /// The estimator for `o`: a synthetic sequence's templates (rendered at its hand distance) and
 /// settings, or the paper's three gestures for real data; --mode, --gestures and --no-planes
-/// on top. A left hand's templates are rendered of a left hand. Exits with the reason when the
-/// settings are refused.
+/// on top. A left hand's templates are rendered of a left hand. A Failure (exit_usage) with the
+/// reason when the settings are refused.
 inline std::unique_ptr<handpose::HandPoseEstimator> make_estimator(const Options& o) {
   namespace ex = handpose::examples;
   const bool synthetic = o.source == "synthetic";

@@ -3,12 +3,18 @@
 // track_kinect's JSON lines: one object per frame.
 #pragma once
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <handpose/matching.hpp>
 
+#include "track_kinect/failure.hpp"
 #include "track_kinect/sources.hpp"
 
 namespace track_kinect {
@@ -129,5 +135,54 @@ inline std::string json_frame(long frame, const handpose::FrameResult& r, const 
   }
   return s + "}";
 }
+
+/// The --json file: each line goes to the file in one write as its frame ends, so a killed
+/// process leaves only whole lines, and a failed write (a full disk) is a Failure.
+class JsonLines {
+ public:
+  /// Creates (truncates) `path`; an empty path writes nothing.
+  explicit JsonLines(std::string path) : path_(std::move(path)) {
+    if (path_.empty())
+      return;
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd_ < 0)
+      die(path_ + ": cannot write (" + std::strerror(errno) + ")", exit_io);
+  }
+  JsonLines(const JsonLines&) = delete;
+  JsonLines& operator=(const JsonLines&) = delete;
+  ~JsonLines() {
+    if (fd_ >= 0)
+      ::close(fd_);
+  }
+
+  /// Appends `line` and a newline.
+  void write(std::string line) {
+    if (fd_ < 0)
+      return;
+    line += '\n';
+    for (std::size_t done = 0; done < line.size();) {
+      const ssize_t n = ::write(fd_, line.data() + done, line.size() - done);
+      if (n < 0 && errno == EINTR)
+        continue;
+      if (n <= 0)
+        die(path_ + ": cannot write (" + std::strerror(n < 0 ? errno : ENOSPC) + ")", exit_io);
+      done += static_cast<std::size_t>(n);
+    }
+  }
+
+  /// Closes the file, reporting a failure the last writes left (as NFS reports them).
+  void close() {
+    if (fd_ < 0)
+      return;
+    const int fd = fd_;
+    fd_ = -1;
+    if (::close(fd) != 0)
+      die(path_ + ": cannot write (" + std::strerror(errno) + ")", exit_io);
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
 
 }  // namespace track_kinect

@@ -9,7 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
-#include <fstream>
+#include <cstdio>
 #include <optional>
 
 #include <unistd.h>
@@ -23,20 +23,18 @@
 #include "track_kinect/stats.hpp"
 
 namespace {
-std::atomic<bool> g_stop{false};
-}  // namespace
 
-int main(int argc, char** argv) {
+std::atomic<bool> g_stop{false};
+
+/// The run: frames from the source through the estimator into the outputs. A failure part way
+/// still writes the report of the frames before it (their JSON lines are already written),
+/// then it is thrown on.
+int run(int argc, char** argv) {
   using namespace track_kinect;
   Options o = parse(argc, argv);
   const std::unique_ptr<Source> src = make_source(o);
   const std::unique_ptr<handpose::HandPoseEstimator> est = make_estimator(o);
-  std::ofstream json;
-  if (!o.json.empty()) {
-    json.open(o.json);
-    if (!json)
-      die(o.json + ": cannot write", 1);
-  }
+  JsonLines json(o.json);
   const long total = o.max_frames >= 0 && (src->size() < 0 || o.max_frames < src->size())
                          ? o.max_frames
                          : src->size();
@@ -44,34 +42,67 @@ int main(int argc, char** argv) {
   if (!o.report.empty())
     report.emplace(o.report, total);
   const bool tty = isatty(STDOUT_FILENO) != 0;
-  std::signal(SIGINT, [](int) { g_stop = true; });
+  for (const int sig : {SIGINT, SIGTERM})
+    std::signal(sig, [](int) { g_stop = true; });
   RunStats stats;
   Input in;
   const auto start = std::chrono::steady_clock::now();
-  bool viewed = false;  // the last frame gave the fit its image
-  while (!g_stop && (o.max_frames < 0 || stats.frames < o.max_frames) && src->next(in)) {
-    if (in.width > 0) {
-      const io::Intrinsics k = src->intrinsics();
-      est->set_view(handpose::FitView{k.fx, k.fy, k.cx, k.cy, in.width, in.height});
-    } else if (viewed) {
-      est->set_view(std::nullopt);  // an unorganised cloud after an image: no stale view
+  std::optional<Failure> failed;
+  try {
+    bool viewed = false;  // the last frame gave the fit its image
+    while (!g_stop && (o.max_frames < 0 || stats.frames < o.max_frames) && src->next(in)) {
+      if (in.width > 0) {
+        const io::Intrinsics k = src->intrinsics();
+        est->set_view(handpose::FitView{k.fx, k.fy, k.cx, k.cy, in.width, in.height});
+      } else if (viewed) {
+        est->set_view(std::nullopt);  // an unorganised cloud after an image: no stale view
+      }
+      viewed = in.width > 0;
+      const long frame = stats.frames;
+      const std::string context =
+          "frame " + std::to_string(frame) + (in.label.empty() ? "" : " (" + in.label + ")");
+      try {
+        // A source without time stamps (files) is taken as frames 1/30 s apart.
+        const handpose::FrameResult& r =
+            in.stamp_s ? est->process(in.points, *in.stamp_s) : est->process(in.points);
+        stats.add(r, in);
+        json.write(json_frame(frame, r, in));
+        if (report)
+          report->add(frame, r, in, *est, *src);
+        if (!o.quiet)
+          print_progress(tty, src->describe(), frame, total, stats.fps(), r, in);
+      } catch (...) {
+        throw as_failure(std::current_exception(), context);
+      }
     }
-    viewed = in.width > 0;
-    // A source without time stamps (files) is taken as frames 1/30 s apart.
-    const handpose::FrameResult& r =
-        in.stamp_s ? est->process(in.points, *in.stamp_s) : est->process(in.points);
-    const long frame = stats.frames;
-    stats.add(r, in);
-    if (json)
-      json << json_frame(frame, r, in) << '\n';
-    if (report)
-      report->add(frame, r, in, *est, *src);
-    if (!o.quiet)
-      print_progress(tty, src->describe(), frame, total, stats.fps(), r, in);
+    json.close();
+  } catch (...) {
+    failed = as_failure(std::current_exception(), "");
   }
-  stats.print(src->describe(),
+  stats.print(src->describe(), src->skipped(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  if (report)
-    report->write(src->describe(), stats);
-  return 0;
+  if (report) {
+    try {
+      report->write(src->describe(), stats);
+    } catch (...) {
+      if (!failed)  // the first failure is the one to tell
+        failed = as_failure(std::current_exception(), "");
+    }
+  }
+  if (failed)
+    throw *failed;
+  return track_kinect::exit_ok;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (...) {
+    const track_kinect::Failure f = track_kinect::as_failure(std::current_exception(), "");
+    std::fflush(stdout);
+    std::fprintf(stderr, "track_kinect: %s\n", f.what());
+    return f.code();
+  }
 }

@@ -3,9 +3,11 @@
 // track_kinect's command line: the usage text, the options and their parser.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -13,7 +15,9 @@
 
 #include <handpose/synth.hpp>
 
+#include "common/args.hpp"
 #include "io/depth.hpp"
+#include "track_kinect/failure.hpp"
 
 namespace track_kinect {
 
@@ -24,34 +28,49 @@ constexpr const char* usage_text = R"(usage: track_kinect [SOURCE] [OPTIONS]
 
 Sources (one; default: a connected OpenNI2 sensor, else --synthetic ball):
   --synthetic NAME      a synthetic sequence with ground truth: static, rotate, ball, bottle,
-                        gestures; with --seed N, --hand-distance M, --noise-scale S, --frames N
+                        gestures; with
+                        --hand-distance M (metres, 0.6-3.7, default 1.8),
+                        --noise-scale S (0-10, default 1; 0: noise-free),
+                        --frames N (0-1000000; default 0: the sequence's own length)
+                        (also allowed with no source named: they apply when the synthetic
+                        scene plays)
   --device [URI]        a live OpenNI2 depth stream (the first device, or URI)
   --oni FILE            an OpenNI2 recording, frame by frame
   --record FILE         with --device: also record the stream to FILE (.oni)
   --ply PATH...         PLY clouds, or folders of them (in name order)
   --pcd PATH...         PCD clouds, or folders of them
   --depth-png PATH...   depth images, or folders of them, with
-                        --intrinsics fx,fy,cx,cy (default 525,525,319.5,239.5),
-                        --depth-scale S (metres per unit, default 0.001),
-                        --depth-encoding u16|nyu (nyu: 8-bit RGB, mm = G * 256 + B),
-                        --max-depth M (values at or beyond M metres are no depth)
+                        --intrinsics fx,fy,cx,cy (pixels; fx, fy 1-100000, cx, cy within
+                        +-100000; default 525,525,319.5,239.5),
+                        --depth-scale S (metres per unit, 1e-6-1, default 0.001),
+                        --depth-encoding u16|nyu (u16: 16-bit grey; nyu: 8-bit RGB,
+                        mm = G * 256 + B),
+                        --max-depth M (metres, 0.01-100: values at or beyond are no depth),
+                        --max-pixels N (images up to N pixels, 1-1073741824, default 16777216:
+                        4096 x 4096; more than any depth sensor gives)
+  --skip-bad-files      with --ply, --pcd, --depth-png: a file that cannot be read is named,
+                        counted in the summary and skipped (default: it ends the run)
 Matching:
   --mode gestures|grasping|auto   (default: from the synthetic sequence; gestures otherwise)
   --gestures a,b,...    the gesture templates to match (default: palm,gun,fist for sensors)
-  --threads N           threads for the stochastic searches (default 2)
+  --threads N           threads for the stochastic searches (0-256, default 2; 0: all cores)
+  --seed N              the searches' seed, and the synthetic noise's (0-18446744073709551615,
+                        default 1)
   --no-planes           no background plane removal (nothing planar behind the hand, as in
                         the NYU frames, whose background is clipped at 2 m)
 Output:
-  --json FILE           one JSON object per frame and line
+  --json FILE           one JSON object per frame and line, each line written whole as its
+                        frame ends
   --report DIR          plots of RMSE and probabilities over time, snapshots, index.html
   --quiet               only the summary
-  --max-frames N        stop after N frames
-)";
+  --max-frames N        stop after N frames (0 or more; default: every frame)
 
-[[noreturn]] inline void die(const std::string& msg, int code = 2) {
-  std::fprintf(stderr, "track_kinect: %s\n", msg.c_str());
-  std::exit(code);
-}
+SIGINT or SIGTERM stops after the frame in hand; the JSON and the report hold every frame
+processed. Any failure ends with one line on stderr naming the input and the reason, after
+the JSON and the report of the frames before it are written. Exit codes: 0 done (or stopped),
+1 an input could not be read or an output written, 2 a wrong command line, 3 out of memory,
+4 an unexpected error in the library (please report it).
+)";
 
 struct Options {
   std::string source;  // synthetic, device, oni, ply, pcd, depth-png
@@ -62,13 +81,15 @@ struct Options {
   std::vector<std::string> paths;
   std::string uri, record;
   io::DepthParams depth;
+  io::PngLimits png;
   std::string mode;
   std::vector<std::string> gestures;
   int threads = 2;
   std::string json, report;
   bool quiet = false;
   bool no_planes = false;
-  long max_frames = -1;
+  bool skip_bad_files = false;
+  long max_frames = -1;  ///< -1: every frame
 };
 
 inline std::vector<std::string> split(const std::string& s, char sep) {
@@ -79,25 +100,34 @@ inline std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
-inline double number(const std::string& flag, const std::string& v) {
+/// `v` as a whole number in [lo, hi]; dies naming `flag` otherwise.
+template <class Int>
+Int integer(const std::string& flag, const std::string& v, Int lo, Int hi) {
   try {
-    std::size_t used = 0;
-    const double d = std::stod(v, &used);
-    if (used != v.size())
-      throw std::invalid_argument(v);
-    return d;
-  } catch (const std::exception&) {
-    die(flag + " needs a number, not '" + v + "'");
+    return handpose::examples::parse_integer(flag, v, lo, hi);
+  } catch (const std::invalid_argument& e) {
+    die(e.what());
+  }
+}
+
+/// `v` as a finite number in [lo, hi]; dies naming `flag` otherwise.
+inline double number(const std::string& flag, const std::string& v, double lo, double hi) {
+  try {
+    return handpose::examples::parse_number(flag, v, lo, hi);
+  } catch (const std::invalid_argument& e) {
+    die(e.what());
   }
 }
 
 inline Options parse(int argc, char** argv) {
   Options o;
+  std::vector<std::string> synthetic_only, depth_only;  // the options given, to check they apply
   const auto set_source = [&](const std::string& s) {
     if (!o.source.empty() && o.source != s)
       die("one source at a time (got --" + o.source + " and --" + s + ")");
     o.source = s;
   };
+  const hs::DepthCamera camera;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const auto value = [&]() -> std::string {
@@ -113,7 +143,7 @@ inline Options parse(int argc, char** argv) {
     };
     if (a == "--help" || a == "-h") {
       std::fputs(usage_text, stdout);
-      std::exit(0);
+      std::exit(exit_ok);
     } else if (a == "--synthetic") {
       set_source("synthetic");
       o.sequence = value();
@@ -133,14 +163,21 @@ inline Options parse(int argc, char** argv) {
     } else if (a == "--ply" || a == "--pcd" || a == "--depth-png") {
       set_source(a.substr(2));
       values();
+    } else if (a == "--skip-bad-files") {
+      o.skip_bad_files = true;
     } else if (a == "--intrinsics") {
+      depth_only.push_back(a);
       const auto v = split(value(), ',');
       if (v.size() != 4)
         die("--intrinsics needs fx,fy,cx,cy");
-      o.depth.intrinsics = {number(a, v[0]), number(a, v[1]), number(a, v[2]), number(a, v[3])};
+      o.depth.intrinsics = {
+          number("--intrinsics fx", v[0], 1.0, 1e5), number("--intrinsics fy", v[1], 1.0, 1e5),
+          number("--intrinsics cx", v[2], -1e5, 1e5), number("--intrinsics cy", v[3], -1e5, 1e5)};
     } else if (a == "--depth-scale") {
-      o.depth.scale = number(a, value());
+      depth_only.push_back(a);
+      o.depth.scale = number(a, value(), 1e-6, 1.0);
     } else if (a == "--depth-encoding") {
+      depth_only.push_back(a);
       const std::string e = value();
       if (e == "u16")
         o.depth.encoding = io::DepthEncoding::u16;
@@ -149,23 +186,42 @@ inline Options parse(int argc, char** argv) {
       else
         die("--depth-encoding is u16 or nyu, not '" + e + "'");
     } else if (a == "--max-depth") {
-      o.depth.max_depth = number(a, value());
+      depth_only.push_back(a);
+      o.depth.max_depth = number(a, value(), 0.01, 100.0);
+    } else if (a == "--max-pixels") {
+      depth_only.push_back(a);
+      o.png.max_pixels = integer<std::int64_t>(a, value(), 1, std::int64_t{1} << 30);
     } else if (a == "--seed") {
-      o.seed = static_cast<std::uint64_t>(number(a, value()));
+      o.seed = integer<std::uint64_t>(a, value(), 0, std::numeric_limits<std::uint64_t>::max());
     } else if (a == "--hand-distance") {
-      o.hand_distance = number(a, value());
+      synthetic_only.push_back(a);
+      o.hand_distance =
+          number(a, value(), camera.min_range + 0.1, camera.max_range - 0.3);  // as the sequences
     } else if (a == "--noise-scale") {
-      o.noise_scale = number(a, value());
+      synthetic_only.push_back(a);
+      o.noise_scale = number(a, value(), 0.0, 10.0);
     } else if (a == "--frames") {
-      o.frames = static_cast<int>(number(a, value()));
+      synthetic_only.push_back(a);
+      o.frames = integer(a, value(), 0, 1'000'000);
     } else if (a == "--mode") {
       o.mode = value();
       if (o.mode != "gestures" && o.mode != "grasping" && o.mode != "auto")
         die("--mode is gestures, grasping or auto");
     } else if (a == "--gestures") {
       o.gestures = split(value(), ',');
+      if (o.gestures.empty())
+        die("--gestures needs at least one name");
+      const auto& known = hs::gesture_names();
+      for (const auto& g : o.gestures) {
+        if (std::find(known.begin(), known.end(), g) == known.end()) {
+          std::string list;
+          for (const auto& k : known)
+            list += (list.empty() ? "" : ", ") + k;
+          die("--gestures: '" + g + "' is not a gesture template (gestures: " + list + ")");
+        }
+      }
     } else if (a == "--threads") {
-      o.threads = static_cast<int>(number(a, value()));
+      o.threads = integer(a, value(), 0, 256);
     } else if (a == "--json") {
       o.json = value();
     } else if (a == "--report") {
@@ -175,15 +231,21 @@ inline Options parse(int argc, char** argv) {
     } else if (a == "--quiet") {
       o.quiet = true;
     } else if (a == "--max-frames") {
-      o.max_frames = static_cast<long>(number(a, value()));
+      o.max_frames = integer(a, value(), 0L, std::numeric_limits<long>::max());
     } else {
       die("unknown option '" + a + "' (see --help)");
     }
   }
+  // An option that the chosen source would ignore is an error: the user meant something else.
   if (!o.record.empty() && o.source != "device")
     die("--record needs --device");
-  if (o.threads < 0 || o.frames < 0)
-    die("--threads and --frames must be >= 0");
+  if (!synthetic_only.empty() && !o.source.empty() && o.source != "synthetic")
+    die(synthetic_only.front() + " applies to --synthetic only, not to --" + o.source);
+  if (!depth_only.empty() && o.source != "depth-png")
+    die(depth_only.front() + " applies to --depth-png only" +
+        (o.source.empty() ? std::string() : ", not to --" + o.source));
+  if (o.skip_bad_files && o.source != "ply" && o.source != "pcd" && o.source != "depth-png")
+    die("--skip-bad-files applies to --ply, --pcd and --depth-png only");
   return o;
 }
 

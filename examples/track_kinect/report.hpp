@@ -32,7 +32,7 @@ class Report {
     std::error_code ec;
     fs::create_directories(dir_, ec);
     if (ec)
-      die(dir_.string() + ": cannot create (" + ec.message() + ")", 1);
+      die(dir_.string() + ": cannot create (" + ec.message() + ")", exit_io);
     // Snapshot frames: five spread over a known length, else every 30th.
     if (total_ > 0) {
       for (int k = 0; k < 5; ++k)
@@ -61,8 +61,17 @@ class Report {
       snapshot(frame, r, in, est, src);
   }
 
-  /// Writes the plots and index.html for a run on `what` (exits when it cannot).
+  /// Writes the plots and index.html for a run on `what` (a Failure when it cannot).
   void write(const std::string& what, const RunStats& stats) {
+    try {
+      write_pages(what, stats);
+    } catch (const std::runtime_error& e) {
+      die(e.what(), exit_io);  // the writers name the file
+    }
+  }
+
+ private:
+  void write_pages(const std::string& what, const RunStats& stats) {
     namespace ex = handpose::examples;
     ex::write_svg_plot((dir_ / "rmse.svg").string(), "RMSE of the chosen template", "RMSE [mm]",
                        {{"hand", hand_rmse_}, {"object", object_rmse_}});
@@ -94,12 +103,12 @@ class Report {
     for (const auto& s : snapshots_)
       html << "<figure style=\"display:inline-block\"><img src=\"" << s << "\" width=\"480\">"
            << "<figcaption>" << s << "</figcaption></figure>\n";
+    html.flush();
     if (!html)
-      die((dir_ / "index.html").string() + ": cannot write", 1);
+      die((dir_ / "index.html").string() + ": cannot write", exit_io);
     std::printf("  report: %s\n", (dir_ / "index.html").string().c_str());
   }
 
- private:
   [[nodiscard]] bool want_snapshot(long f) const {
     if (total_ > 0)
       return std::find(snapshot_at_.begin(), snapshot_at_.end(), f) != snapshot_at_.end();
@@ -121,7 +130,11 @@ class Report {
     }
     char name[64];
     std::snprintf(name, sizeof name, "frame_%05ld.png", frame);
-    io::write_png((dir_ / name).string(), canvas.width, canvas.height, 3, canvas.rgb);
+    try {
+      io::write_png((dir_ / name).string(), canvas.width, canvas.height, 3, canvas.rgb);
+    } catch (const std::runtime_error& e) {
+      die(e.what(), exit_io);
+    }
     snapshots_.push_back(name);
   }
 

@@ -42,7 +42,8 @@ class Source {
   virtual bool next(Input& in) = 0;  // false at the end
   [[nodiscard]] virtual std::string describe() const = 0;
   [[nodiscard]] virtual io::Intrinsics intrinsics() const = 0;
-  [[nodiscard]] virtual long size() const { return -1; }  // frames, -1 = unknown (live)
+  [[nodiscard]] virtual long size() const { return -1; }    // frames, -1 = unknown (live)
+  [[nodiscard]] virtual long skipped() const { return 0; }  // bad files passed over
 };
 
 class SyntheticSource : public Source {
@@ -84,7 +85,8 @@ class SyntheticSource : public Source {
 
 class FileSource : public Source {
  public:
-  explicit FileSource(const Options& o) : kind_(o.source), depth_(o.depth) {
+  explicit FileSource(const Options& o)
+      : kind_(o.source), depth_(o.depth), png_(o.png), skip_bad_(o.skip_bad_files) {
     const std::string ext = kind_ == "depth-png" ? ".png" : "." + kind_;
     for (const auto& p : o.paths) {
       if (fs::is_directory(p)) {
@@ -95,45 +97,36 @@ class FileSource : public Source {
         }
         std::sort(in_dir.begin(), in_dir.end());
         if (in_dir.empty())
-          die(p + ": no " + ext + " files in this folder");
+          die(p + ": no " + ext + " files in this folder", exit_io);
         files_.insert(files_.end(), in_dir.begin(), in_dir.end());
       } else if (fs::exists(p)) {
         files_.push_back(p);
       } else {
-        die(p + ": no such file or folder");
+        die(p + ": no such file or folder", exit_io);
       }
     }
   }
+  /// The next file that reads; a bad one ends the run, or with --skip-bad-files is named on
+  /// stderr, counted and passed over.
   bool next(Input& in) override {
-    if (i_ >= files_.size())
-      return false;
-    const std::string& f = files_[i_++];
-    in.truth.reset();
-    in.stamp_s.reset();  // files carry no clock
-    in.label = fs::path(f).filename().string();
-    in.width = in.height = 0;
-    try {
-      if (kind_ == "ply") {
-        in.points = io::read_ply(f);
-      } else if (kind_ == "pcd") {
-        io::Pcd pcd = io::read_pcd(f);
-        // An organised PCD is an image: its intrinsics come from where its points lie.
-        if (const auto k = io::organised_intrinsics(pcd.points, pcd.width, pcd.height)) {
-          k_ = *k;
-          in.width = static_cast<int>(pcd.width);
-          in.height = static_cast<int>(pcd.height);
-        }
-        in.points = std::move(pcd.points);
-      } else {
-        auto cloud = io::depth_to_cloud(io::read_png(f), depth_, f);
-        in.points = std::move(cloud.points);
-        in.width = cloud.width;
-        in.height = cloud.height;
+    while (i_ < files_.size()) {
+      const std::string& f = files_[i_++];
+      try {
+        read(f, in);
+        return true;
+      } catch (const std::bad_alloc&) {
+        throw;  // not the file's fault
+      } catch (const std::exception& e) {
+        // The readers name the file; a message that does not is given its name.
+        const std::string why = e.what();
+        const std::string line = why.rfind(f, 0) == 0 ? why : f + ": " + why;
+        if (!skip_bad_)
+          die(line, exit_io);
+        std::fprintf(stderr, "track_kinect: skipped %s\n", line.c_str());
+        ++skipped_;
       }
-    } catch (const std::exception& e) {
-      die(e.what(), 1);
     }
-    return true;
+    return false;
   }
   [[nodiscard]] std::string describe() const override {
     return std::to_string(files_.size()) + " " + kind_ + " file(s)";
@@ -143,10 +136,39 @@ class FileSource : public Source {
     return kind_ == "pcd" ? k_ : depth_.intrinsics;
   }
   [[nodiscard]] long size() const override { return static_cast<long>(files_.size()); }
+  [[nodiscard]] long skipped() const override { return skipped_; }
 
  private:
+  /// Reads file `f` into `in`; throws naming it when it cannot.
+  void read(const std::string& f, Input& in) {
+    in.truth.reset();
+    in.stamp_s.reset();  // files carry no clock
+    in.label = fs::path(f).filename().string();
+    in.width = in.height = 0;
+    if (kind_ == "ply") {
+      in.points = io::read_ply(f);
+    } else if (kind_ == "pcd") {
+      io::Pcd pcd = io::read_pcd(f);
+      // An organised PCD is an image: its intrinsics come from where its points lie.
+      if (const auto k = io::organised_intrinsics(pcd.points, pcd.width, pcd.height)) {
+        k_ = *k;
+        in.width = static_cast<int>(pcd.width);
+        in.height = static_cast<int>(pcd.height);
+      }
+      in.points = std::move(pcd.points);
+    } else {
+      auto cloud = io::depth_to_cloud(io::read_png(f, png_), depth_, f);
+      in.points = std::move(cloud.points);
+      in.width = cloud.width;
+      in.height = cloud.height;
+    }
+  }
+
   std::string kind_;
   io::DepthParams depth_;
+  io::PngLimits png_;
+  bool skip_bad_ = false;
+  long skipped_ = 0;
   io::Intrinsics k_;
   std::vector<std::string> files_;
   std::size_t i_ = 0;
@@ -291,7 +313,7 @@ inline std::unique_ptr<Source> make_source(Options& o) {
   if (o.source == "device" || o.source == "oni") {
     auto s = OpenNiSource::open(o.uri, o.source == "oni", o.record, why);
     if (!s)
-      die(why, 1);
+      die(why, exit_io);
     return s;
   }
   // No source named: a sensor if one is connected, else the synthetic scene.
@@ -304,7 +326,7 @@ inline std::unique_ptr<Source> make_source(Options& o) {
                why.c_str(), o.sequence.c_str());
 #else
   if (o.source == "device" || o.source == "oni")
-    die("built without OpenNI2: install libopenni2-dev (Debian) and rebuild", 1);
+    die("built without OpenNI2: install libopenni2-dev (Debian) and rebuild", exit_io);
   std::fprintf(stderr,
                "track_kinect: built without OpenNI2, no sensor; playing the built-in synthetic "
                "'%s' scene.\n",

@@ -45,12 +45,15 @@ struct RunStats {
   /// Frames per second of processing time.
   [[nodiscard]] double fps() const { return 1000.0 * divisor() / std::max(sum_total, 1e-9); }
 
-  /// Prints the summary of a run on `what` that took wall_s [s].
-  void print(const std::string& what, double wall_s) const {
+  /// Prints the summary of a run on `what` that took wall_s [s] and passed over `skipped` bad
+  /// files.
+  void print(const std::string& what, long skipped, double wall_s) const {
     namespace ex = handpose::examples;
     const double n = divisor();
     std::printf("\nsummary: %s, %ld frames, %.1f fps (processing), %.1f s in all\n", what.c_str(),
                 frames, fps(), wall_s);
+    if (skipped > 0)
+      std::printf("  skipped %ld bad file(s), named above\n", skipped);
     std::printf(
         "  time per frame: planes %.2f ms, clusters %.2f ms, matching %.2f ms, total %.2f ms"
         " (first frame %.1f ms)\n",
