@@ -40,13 +40,11 @@ inline bool gt_log_numbers(std::istream& in, const std::string& path, int& line_
 
 }  // namespace detail
 
-/// The matrix of pair (i, j) in a gt.log.
-/// @throws std::runtime_error naming the file (and the line) when it cannot be opened, is not
-///         a gt.log, or holds no such pair
-inline Eigen::Isometry3d read_gt_log_pair(const std::string& path, int i, int j) {
-  std::ifstream in(path);
-  if (!in)
-    throw std::runtime_error(path + ": cannot open");
+/// The matrix of pair (i, j) in a gt.log read from `in`; `path` names it in errors.
+/// @throws std::runtime_error naming the file and the line when it is not a gt.log, or holds
+///         no such pair
+inline Eigen::Isometry3d parse_gt_log_pair(std::istream& in, const std::string& path, int i,
+                                           int j) {
   int line_no = 0;
   std::vector<double> v;
   const auto fail = [&](const std::string& what) {
@@ -71,6 +69,15 @@ inline Eigen::Isometry3d read_gt_log_pair(const std::string& path, int i, int j)
     }
   }
   throw std::runtime_error(path + ": no pair " + std::to_string(i) + " " + std::to_string(j));
+}
+
+/// The matrix of pair (i, j) in the gt.log file `path` (see parse_gt_log_pair).
+/// @throws std::runtime_error naming the file when it cannot be opened, or as parse_gt_log_pair
+inline Eigen::Isometry3d read_gt_log_pair(const std::string& path, int i, int j) {
+  std::ifstream in(path);
+  if (!in)
+    throw std::runtime_error(path + ": cannot open");
+  return parse_gt_log_pair(in, path, i, j);
 }
 
 }  // namespace handpose::io
