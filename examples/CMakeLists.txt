@@ -104,7 +104,8 @@ if(HANDPOSE_BUILD_TESTS)
   set_tests_properties(example_register_pair PROPERTIES PASS_REGULAR_EXPRESSION "icp: ok")
   add_test(NAME example_small_programs_bad_input
            COMMAND ${CMAKE_COMMAND} -DSEGMENT=$<TARGET_FILE:segment_scene>
-                   -DREGISTER=$<TARGET_FILE:register_pair> -DDATA=${_real}
+                   -DREGISTER=$<TARGET_FILE:register_pair> -DEVALUATE=$<TARGET_FILE:evaluate>
+                   -DEVALUATE_REAL=$<TARGET_FILE:evaluate_real> -DDATA=${_real}
                    -DDIR=${CMAKE_CURRENT_BINARY_DIR}/small_programs_test
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_small_programs.cmake)
 endif()

@@ -1,6 +1,7 @@
-# segment_scene and register_pair on bad command lines and bad files (issue 23, group 10):
-# each must end with its documented exit code and a line naming what is wrong.
-# -DSEGMENT=... -DREGISTER=... -DDATA=../shared/data/real -DDIR=scratch folder
+# segment_scene, register_pair, evaluate and evaluate_real on bad command lines and bad files
+# (issue 23, groups 8 and 10): each must end with its documented exit code and a line naming
+# what is wrong. -DSEGMENT=... -DREGISTER=... -DEVALUATE=... -DEVALUATE_REAL=...
+# -DDATA=../shared/data/real -DDIR=scratch folder
 file(REMOVE_RECURSE ${DIR})
 file(MAKE_DIRECTORY ${DIR})
 set(kitchen ${DATA}/3dmatch_redkitchen)
@@ -55,4 +56,14 @@ string(FIND "${out}" "icp: too_few_points" at)
 if(at EQUAL -1)
   message(FATAL_ERROR "register_pair should print ICP's Status, printed:\n${out}")
 endif()
-message(STATUS "segment_scene and register_pair refuse what they should")
+# evaluate and evaluate_real read their numbers the same way.
+set(manifest ${DATA}/asl_kinect_dev/manifest.tsv)
+expect_exit(2 "--seed needs a whole number, not '1.5'" TRUE ${EVALUATE_REAL} ${manifest} --seed 1.5)
+expect_exit(2 "--scale must lie within 0.5 and 2, not 'nan'" TRUE
+            ${EVALUATE_REAL} ${manifest} --scale nan)
+expect_exit(2 "--threads must lie within 0-256, not '-1'" TRUE
+            ${EVALUATE_REAL} ${manifest} --threads -1)
+expect_exit(2 "--population must lie within 1-1000, not '0'" FALSE ${EVALUATE} --population 0)
+expect_exit(2 "--hand-distance needs a number, not 'far'" FALSE ${EVALUATE} --hand-distance far)
+expect_exit(2 "--seed must lie within" FALSE ${EVALUATE} --seed -1)
+message(STATUS "segment_scene, register_pair, evaluate and evaluate_real refuse what they should")

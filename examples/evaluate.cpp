@@ -23,12 +23,14 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <handpose/matching.hpp>
 #include <handpose/synth.hpp>
 
+#include "common/args.hpp"
 #include "common/synthetic.hpp"
 
 namespace {
@@ -57,7 +59,8 @@ struct Options {
   std::exit(2);
 }
 
-Options parse(int argc, char** argv) {
+Options parse(int argc, char** argv) try {
+  namespace ex = handpose::examples;
   Options o;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -72,27 +75,23 @@ Options parse(int argc, char** argv) {
       for (std::string s; std::getline(ss, s, ',');)
         o.sequences.push_back(s);
     } else if (a == "--seed") {
-      o.seed = std::stoull(value());
+      o.seed = ex::parse_integer(a, value(), std::uint64_t{0}, ~std::uint64_t{0});
     } else if (a == "--hand-distance") {
-      o.hand_distance = std::stod(value());
+      o.hand_distance = ex::parse_number(a, value(), 0.6, 3.7);  // the sequences' range
     } else if (a == "--noise-scale") {
-      o.noise_scale = std::stod(value());
+      o.noise_scale = ex::parse_number(a, value(), 0.0, 10.0);
     } else if (a == "--hand-scale") {
-      o.hand_scale = std::stod(value());
-      if (!(o.hand_scale > 0.0) || !std::isfinite(o.hand_scale))
-        usage("--hand-scale needs a number > 0");
+      o.hand_scale = ex::parse_number(a, value(), 0.5, 2.0);
     } else if (a == "--population") {
-      o.population = std::stoi(value());
-      if (o.population < 1)
-        usage("--population needs a count >= 1");
+      o.population = ex::parse_integer(a, value(), 1, 1000);
     } else if (a == "--left") {
       o.left = true;
     } else if (a == "--mirrored-left") {
       o.mirrored_left = true;
     } else if (a == "--frames") {
-      o.frames = std::stoi(value());
+      o.frames = ex::parse_integer(a, value(), 0, 1'000'000);
     } else if (a == "--threads") {
-      o.threads = std::stoi(value());
+      o.threads = ex::parse_integer(a, value(), 0, 256);
     } else if (a == "--json") {
       o.json = value();
     } else if (a == "--log") {
@@ -102,6 +101,8 @@ Options parse(int argc, char** argv) {
     }
   }
   return o;
+} catch (const std::invalid_argument& e) {
+  usage(e.what());
 }
 
 using handpose::examples::percentile;

@@ -26,8 +26,8 @@
 #include <exception>
 #include <fstream>
 #include <map>
-#include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -35,6 +35,7 @@
 #include <handpose/matching.hpp>
 #include <handpose/synth.hpp>
 
+#include "common/args.hpp"
 #include "common/manifest.hpp"
 #include "common/synthetic.hpp"
 
@@ -61,14 +62,7 @@ struct Options {
   std::exit(code);
 }
 
-double number(const std::string& flag, const std::string& v) {
-  const std::optional<double> d = ex::finite_number(v);
-  if (!d)
-    fail(flag + " needs a number, not '" + v + "'");
-  return *d;
-}
-
-Options parse(int argc, char** argv) {
+Options parse(int argc, char** argv) try {
   Options o;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -83,21 +77,17 @@ Options parse(int argc, char** argv) {
       for (std::string g; std::getline(ss, g, ',');)
         o.gestures.push_back(g);
     } else if (a == "--scale") {
-      o.scale = number(a, value());
-      if (!(o.scale > 0.0))
-        fail("--scale must be > 0");
+      o.scale = ex::parse_number(a, value(), 0.5, 2.0);
     } else if (a == "--seed") {
-      o.seed = static_cast<std::uint64_t>(number(a, value()));
+      o.seed = ex::parse_integer(a, value(), std::uint64_t{0}, ~std::uint64_t{0});
     } else if (a == "--threads") {
-      o.threads = static_cast<int>(number(a, value()));
-      if (o.threads < 0)
-        fail("--threads must be >= 0");
+      o.threads = ex::parse_integer(a, value(), 0, 256);
     } else if (a == "--json") {
       o.json = value();
     } else if (a == "--require-hand") {
       o.require_hand = true;
     } else if (a == "--min-right") {
-      o.min_right = static_cast<long>(number(a, value()));
+      o.min_right = ex::parse_integer(a, value(), 0L, 1'000'000L);
     } else if (a == "--log") {
       o.log = true;
     } else if (a == "--hands") {
@@ -126,6 +116,8 @@ Options parse(int argc, char** argv) {
   if (o.manifest.empty())
     fail("needs a manifest (see --help)");
   return o;
+} catch (const std::invalid_argument& e) {
+  fail(e.what());
 }
 
 /// One frame's outcome.
