@@ -316,6 +316,7 @@ inline void write_ply(const std::string& path, const std::vector<Eigen::Vector3f
       out.write(b, 4);
     }
   }
+  out.flush();  // a full disk shows here, not in the destructor
   if (!out)
     throw std::runtime_error(path + ": write failed");
 }
@@ -336,6 +337,7 @@ inline void write_ply_colored(const std::string& path, const std::vector<Eigen::
     out << points[i].x() << ' ' << points[i].y() << ' ' << points[i].z() << ' '
         << int{colours[i][0]} << ' ' << int{colours[i][1]} << ' ' << int{colours[i][2]} << '\n';
   }
+  out.flush();  // a full disk shows here, not in the destructor
   if (!out)
     throw std::runtime_error(path + ": write failed");
 }

@@ -214,6 +214,12 @@ TEST_CASE("PLY: ASCII, little- and big-endian round trips", "[io]") {
     for (std::size_t i = 0; i < holes.size(); ++i)
       CHECK(same(back[i], holes[i]));
   }
+  // A full disk is an error, not a file that ends early.
+  CHECK_THROWS_WITH(io::write_ply("/dev/full", holes), Contains("/dev/full: write failed"));
+  CHECK_THROWS_WITH(io::write_ply_colored("/dev/full", holes, {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}}),
+                    Contains("/dev/full: write failed"));
+  CHECK_THROWS_WITH(io::write_png("/dev/full", 2, 2, 1, std::vector<std::uint8_t>(4, 0)),
+                    Contains("/dev/full: cannot write"));
   const std::string coloured = temp_path("coloured.ply");
   io::write_ply_colored(coloured, holes, {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}});
   const auto back = io::read_ply(coloured);
