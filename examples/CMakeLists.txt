@@ -12,23 +12,31 @@ add_executable(evaluate_real evaluate_real.cpp)
 target_link_libraries(evaluate_real PRIVATE handpose::handpose)
 target_compile_options(evaluate_real PRIVATE ${HANDPOSE_WARNINGS})
 
-# The program most users meet first (README quick start): live OpenNI2, recordings, PLY, PCD,
-# depth images or the synthetic scenes. OpenNI2 is optional: without libopenni2-dev it is built
-# without --device / --oni.
-find_path(HANDPOSE_OPENNI2_INCLUDE_DIR OpenNI.h PATH_SUFFIXES openni2)
-find_library(HANDPOSE_OPENNI2_LIBRARY NAMES OpenNI2)
+# The program most users meet first (README quick start): a Kinect v1 (libfreenect), OpenNI2
+# sensors and recordings, PLY, PCD, depth images or the synthetic scenes. Each sensor library is
+# optional: without libfreenect-dev it is built without --freenect, without libopenni2-dev
+# without --device / --oni (Debian's OpenNI2 has no Kinect v1 driver).
 add_executable(track_kinect track_kinect/main.cpp)
 target_include_directories(track_kinect PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(track_kinect PRIVATE handpose::handpose)
 target_compile_options(track_kinect PRIVATE ${HANDPOSE_WARNINGS})
-if(HANDPOSE_OPENNI2_INCLUDE_DIR AND HANDPOSE_OPENNI2_LIBRARY)
-  target_include_directories(track_kinect SYSTEM PRIVATE ${HANDPOSE_OPENNI2_INCLUDE_DIR})
-  target_link_libraries(track_kinect PRIVATE ${HANDPOSE_OPENNI2_LIBRARY})
-  target_compile_definitions(track_kinect PRIVATE HANDPOSE_HAVE_OPENNI2=1)
-  message(STATUS "handpose: track_kinect with OpenNI2 (${HANDPOSE_OPENNI2_LIBRARY})")
-else()
-  message(STATUS "handpose: track_kinect without OpenNI2 (install libopenni2-dev for sensors)")
-endif()
+
+# Links track_kinect with sensor library NAME when its header and library are found, defining
+# HANDPOSE_HAVE_<NAME>; else says which Debian package would bring it.
+function(handpose_sensor_library name header suffix library package)
+  find_path(HANDPOSE_${name}_INCLUDE_DIR ${header} PATH_SUFFIXES ${suffix})
+  find_library(HANDPOSE_${name}_LIBRARY NAMES ${library})
+  if(HANDPOSE_${name}_INCLUDE_DIR AND HANDPOSE_${name}_LIBRARY)
+    target_include_directories(track_kinect SYSTEM PRIVATE ${HANDPOSE_${name}_INCLUDE_DIR})
+    target_link_libraries(track_kinect PRIVATE ${HANDPOSE_${name}_LIBRARY})
+    target_compile_definitions(track_kinect PRIVATE HANDPOSE_HAVE_${name}=1)
+    message(STATUS "handpose: track_kinect with ${library} (${HANDPOSE_${name}_LIBRARY})")
+  else()
+    message(STATUS "handpose: track_kinect without ${library} (install ${package})")
+  endif()
+endfunction()
+handpose_sensor_library(OPENNI2 OpenNI.h openni2 OpenNI2 libopenni2-dev)
+handpose_sensor_library(FREENECT libfreenect.h libfreenect freenect libfreenect-dev)
 
 if(HANDPOSE_BUILD_TESTS)
   # Smoke runs: the default scene with every output, a real depth image, and bad arguments.
@@ -36,6 +44,22 @@ if(HANDPOSE_BUILD_TESTS)
   add_test(NAME track_kinect_synthetic_outputs
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/ball
                    -DCASE=synthetic -P ${CMAKE_CURRENT_SOURCE_DIR}/check_track_kinect.cmake)
+  # The Kinect v1 path through libfreenect, end to end under Debian's fakenect (issue 24).
+  find_program(HANDPOSE_FAKENECT fakenect)
+  if(HANDPOSE_FREENECT_LIBRARY)
+    if(NOT HANDPOSE_FAKENECT)
+      set(HANDPOSE_FAKENECT fakenect-not-found-install-libfreenect-bin)  # the test then fails
+    endif()
+    add_test(NAME track_kinect_fakenect
+             COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect>
+                     -DFAKENECT=${HANDPOSE_FAKENECT} -DDATA=${HANDPOSE_REAL_DATA_DIR}
+                     -DDIR=${_tk_dir}/fakenect -P ${CMAKE_CURRENT_SOURCE_DIR}/check_fakenect.cmake)
+  endif()
+  if(HANDPOSE_OPENNI2_INCLUDE_DIR AND HANDPOSE_OPENNI2_LIBRARY)
+    add_test(NAME track_kinect_openni_dummy
+             COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/openni
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/check_openni.cmake)
+  endif()
   add_test(NAME track_kinect_nyu_depth_png
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/nyu
                    -DCASE=nyu -DDATA=${HANDPOSE_REAL_DATA_DIR}

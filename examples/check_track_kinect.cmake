@@ -129,6 +129,11 @@ elseif(CASE STREQUAL "bad")
   expect_contains("${err}" "--hand-distance must lie within 0.6 and 3.7, not '0'")
   execute_process(COMMAND ${EXE} --ply ${DIR} --max-depth 2 ERROR_VARIABLE err OUTPUT_QUIET)
   expect_contains("${err}" "--max-depth applies to --depth-png only, not to --ply")
+  execute_process(COMMAND ${EXE} --synthetic static --intrinsics 500,500,320,240
+                  ERROR_VARIABLE err OUTPUT_QUIET)
+  expect_contains("${err}" "--intrinsics applies to --depth-png and --freenect only, not to --synthetic")
+  execute_process(COMMAND ${EXE} --freenect 64 ERROR_VARIABLE err OUTPUT_QUIET)
+  expect_contains("${err}" "--freenect must lie within 0-63, not '64'")
   # A seed past 2^53 is taken whole, not through a double.
   run_ok(--synthetic static --frames 1 --seed 9007199254740993 --quiet)
   expect_contains("${out}" "(seed 9007199254740993)")

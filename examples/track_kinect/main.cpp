@@ -15,8 +15,10 @@
 #include <unistd.h>
 
 #include "track_kinect/estimator.hpp"
+#include "track_kinect/freenect.hpp"
 #include "track_kinect/json.hpp"
 #include "track_kinect/live_view.hpp"
+#include "track_kinect/make_source.hpp"
 #include "track_kinect/options.hpp"
 #include "track_kinect/report.hpp"
 #include "track_kinect/sources.hpp"
@@ -41,6 +43,14 @@ int run(int argc, char** argv) {
   std::optional<Report> report;
   if (!o.report.empty())
     report.emplace(o.report, total);
+  std::optional<FakenectRecorder> recorder;
+  if (!o.record_fakenect.empty()) {
+    try {
+      recorder.emplace(o.record_fakenect);
+    } catch (const std::exception& e) {
+      die(e.what(), exit_io);
+    }
+  }
   const bool tty = isatty(STDOUT_FILENO) != 0;
   for (const int sig : {SIGINT, SIGTERM})
     std::signal(sig, [](int) { g_stop = true; });
@@ -61,6 +71,14 @@ int run(int argc, char** argv) {
       const long frame = stats.frames;
       const std::string context =
           "frame " + std::to_string(frame) + (in.label.empty() ? "" : " (" + in.label + ")");
+      if (recorder) {
+        const std::vector<std::uint16_t>* raw = nullptr;
+#if HANDPOSE_HAVE_FREENECT
+        if (const auto* k = dynamic_cast<const FreenectSource*>(src.get()))
+          raw = &k->raw();  // the sensor's own readings, unchanged
+#endif
+        recorder->add(in, in.stamp_s.value_or(static_cast<double>(frame) / 30.0), raw);
+      }
       try {
         // A source without time stamps (files) is taken as frames 1/30 s apart.
         const handpose::FrameResult& r =

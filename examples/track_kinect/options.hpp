@@ -26,7 +26,8 @@ namespace io = handpose::io;
 
 constexpr const char* usage_text = R"(usage: track_kinect [SOURCE] [OPTIONS]
 
-Sources (one; default: a connected OpenNI2 sensor, else --synthetic ball):
+Sources (one; default: a Kinect v1 through libfreenect, else an OpenNI2 sensor, else
+--synthetic ball):
   --synthetic NAME      a synthetic sequence with ground truth: static, rotate, ball, bottle,
                         gestures; with
                         --hand-distance M (metres, 0.6-3.7, default 1.8),
@@ -34,9 +35,15 @@ Sources (one; default: a connected OpenNI2 sensor, else --synthetic ball):
                         --frames N (0-1000000; default 0: the sequence's own length)
                         (also allowed with no source named: they apply when the synthetic
                         scene plays)
+  --freenect [INDEX]    a Kinect v1 through libfreenect (device INDEX, 0-63, default 0): raw
+                        11-bit depth, 1/z = -0.0030711016 raw + 3.3309495161 (Burrus), the
+                        Kinect v1's intrinsics 575.8,575.8,319.5,239.5 unless --intrinsics;
+                        a fakenect dump with `fakenect DUMP track_kinect --freenect`
   --device [URI]        a live OpenNI2 depth stream (the first device, or URI)
   --oni FILE            an OpenNI2 recording, frame by frame
   --record FILE         with --device: also record the stream to FILE (.oni)
+  --record-fakenect DIR any 640 x 480 source saved as a fakenect dump in DIR (raw readings
+                        as --freenect reads them; a synthetic scene's truth beside them)
   --ply PATH...         PLY clouds, or folders of them (in name order)
   --pcd PATH...         PCD clouds, or folders of them
   --depth-png PATH...   depth images, or folders of them, with
@@ -80,6 +87,9 @@ struct Options {
   int frames = 0;
   std::vector<std::string> paths;
   std::string uri, record;
+  int freenect_index = 0;
+  std::string record_fakenect;
+  bool intrinsics_given = false;
   io::DepthParams depth;
   io::PngLimits png;
   std::string mode;
@@ -155,6 +165,12 @@ inline Options parse(int argc, char** argv) {
       set_source("device");
       if (i + 1 < argc && std::string(argv[i + 1]).rfind("--", 0) != 0)
         o.uri = argv[++i];
+    } else if (a == "--freenect") {
+      set_source("freenect");
+      if (i + 1 < argc && std::string(argv[i + 1]).rfind("--", 0) != 0)
+        o.freenect_index = integer(a, argv[++i], 0, 63);
+    } else if (a == "--record-fakenect") {
+      o.record_fakenect = value();
     } else if (a == "--oni") {
       set_source("oni");
       o.uri = value();
@@ -166,7 +182,7 @@ inline Options parse(int argc, char** argv) {
     } else if (a == "--skip-bad-files") {
       o.skip_bad_files = true;
     } else if (a == "--intrinsics") {
-      depth_only.push_back(a);
+      o.intrinsics_given = true;
       const auto v = split(value(), ',');
       if (v.size() != 4)
         die("--intrinsics needs fx,fy,cx,cy");
@@ -243,6 +259,9 @@ inline Options parse(int argc, char** argv) {
     die(synthetic_only.front() + " applies to --synthetic only, not to --" + o.source);
   if (!depth_only.empty() && o.source != "depth-png")
     die(depth_only.front() + " applies to --depth-png only" +
+        (o.source.empty() ? std::string() : ", not to --" + o.source));
+  if (o.intrinsics_given && o.source != "depth-png" && o.source != "freenect")
+    die("--intrinsics applies to --depth-png and --freenect only" +
         (o.source.empty() ? std::string() : ", not to --" + o.source));
   if (o.skip_bad_files && o.source != "ply" && o.source != "pcd" && o.source != "depth-png")
     die("--skip-bad-files applies to --ply, --pcd and --depth-png only");

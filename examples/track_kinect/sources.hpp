@@ -208,8 +208,8 @@ class OpenNiSource : public Source {
       if (devices.getSize() == 0 && uri.empty()) {
         why =
             "no depth sensor found. Plug in an Asus Xtion / PrimeSense (works with Debian's "
-            "libopenni2-0), or a Kinect v1 with libfreenect's OpenNI2 driver installed; or "
-            "use --oni, --ply, --pcd, --depth-png or --synthetic";
+            "libopenni2-0), or a Kinect v1 and use --freenect; or use --oni, --ply, --pcd, "
+            "--depth-png or --synthetic";
         return nullptr;
       }
     }
@@ -232,8 +232,20 @@ class OpenNiSource : public Source {
     }
     const openni::VideoMode mode = s->depth_.getVideoMode();
     const double w = mode.getResolutionX(), h = mode.getResolutionY();
-    s->k_ = {0.5 * w / std::tan(0.5 * s->depth_.getHorizontalFieldOfView()),
-             0.5 * h / std::tan(0.5 * s->depth_.getVerticalFieldOfView()), 0.5 * w, 0.5 * h};
+    const double hfov = s->depth_.getHorizontalFieldOfView(),
+                 vfov = s->depth_.getVerticalFieldOfView();
+    if (hfov > 0.0 && hfov < 3.0 && vfov > 0.0 && vfov < 3.0) {
+      s->k_ = {0.5 * w / std::tan(0.5 * hfov), 0.5 * h / std::tan(0.5 * vfov), 0.5 * w, 0.5 * h};
+    } else {  // a stream without its field of view (OpenNI2's DummyDevice): a Kinect v1's
+      const hs::DepthCamera kinect;
+      const double zoom = w / kinect.width;
+      s->k_ = {kinect.fx * zoom, kinect.fy * zoom, 0.5 * w - 0.5, 0.5 * h - 0.5};
+      std::fprintf(stderr,
+                   "track_kinect: %s reports no field of view; taking a Kinect v1's (fx %.1f "
+                   "px at %d x %d)\n",
+                   uri.empty() ? "the sensor" : uri.c_str(), s->k_.fx, static_cast<int>(w),
+                   static_cast<int>(h));
+    }
     s->scale_ = mode.getPixelFormat() == openni::PIXEL_FORMAT_DEPTH_100_UM ? 1e-4 : 1e-3;
     s->name_ = file ? uri : (uri.empty() ? "OpenNI2 device" : uri);
     if (!record.empty()) {
@@ -254,14 +266,25 @@ class OpenNiSource : public Source {
     depth_.stop();
     depth_.destroy();
     device_.close();
-    openni::OpenNI::shutdown();
+    // No OpenNI::shutdown(): it unloads the drivers, and Debian's DummyDevice crashes when
+    // unloaded with its frame thread still running. The run ends with its source.
   }
   bool next(Input& in) override {
     if (file_ && read_ >= frames_)
       return false;
+    // readFrame blocks until a frame comes: a sensor pulled out would hang the run. (A
+    // recording plays a frame per readFrame, at speed -1, with nothing to wait for.)
+    openni::VideoStream* streams[] = {&depth_};
+    int ready = -1;
+    if (!file_ &&
+        openni::OpenNI::waitForAnyStream(streams, 1, &ready, wait_ms) != openni::STATUS_OK)
+      die(name_ + ": no depth frame within " + std::to_string(wait_ms / 1000) + " s after " +
+              std::to_string(read_) + " frame(s) (unplugged?)",
+          exit_io);
     openni::VideoFrameRef f;
     if (depth_.readFrame(&f) != openni::STATUS_OK || !f.isValid())
-      return false;
+      die(name_ + ": cannot read depth frame " + std::to_string(read_) + " (" + oni_error() + ")",
+          exit_io);
     ++read_;
     const int w = f.getWidth(), h = f.getHeight();
     const auto* d = static_cast<const openni::DepthPixel*>(f.getData());
@@ -292,6 +315,7 @@ class OpenNiSource : public Source {
 
  private:
   OpenNiSource() = default;
+  static constexpr int wait_ms = 5000;
   openni::Device device_;
   openni::VideoStream depth_;
   openni::Recorder recorder_;
@@ -302,38 +326,5 @@ class OpenNiSource : public Source {
   std::string name_;
 };
 #endif
-
-inline std::unique_ptr<Source> make_source(Options& o) {
-  if (o.source == "synthetic")
-    return std::make_unique<SyntheticSource>(o);
-  if (o.source == "ply" || o.source == "pcd" || o.source == "depth-png")
-    return std::make_unique<FileSource>(o);
-#if HANDPOSE_HAVE_OPENNI2
-  std::string why;
-  if (o.source == "device" || o.source == "oni") {
-    auto s = OpenNiSource::open(o.uri, o.source == "oni", o.record, why);
-    if (!s)
-      die(why, exit_io);
-    return s;
-  }
-  // No source named: a sensor if one is connected, else the synthetic scene.
-  if (auto s = OpenNiSource::open("", false, "", why)) {
-    o.source = "device";
-    return s;
-  }
-  std::fprintf(stderr,
-               "track_kinect: %s.\ntrack_kinect: playing the built-in synthetic '%s' scene.\n",
-               why.c_str(), o.sequence.c_str());
-#else
-  if (o.source == "device" || o.source == "oni")
-    die("built without OpenNI2: install libopenni2-dev (Debian) and rebuild", exit_io);
-  std::fprintf(stderr,
-               "track_kinect: built without OpenNI2, no sensor; playing the built-in synthetic "
-               "'%s' scene.\n",
-               o.sequence.c_str());
-#endif
-  o.source = "synthetic";
-  return std::make_unique<SyntheticSource>(o);
-}
 
 }  // namespace track_kinect

@@ -50,6 +50,12 @@ struct RunStats {
   void print(const std::string& what, long skipped, double wall_s) const {
     namespace ex = handpose::examples;
     const double n = divisor();
+    if (frames == 0) {  // no rates to give
+      std::printf("\nsummary: %s, 0 frames, %.1f s in all\n", what.c_str(), wall_s);
+      if (skipped > 0)
+        std::printf("  skipped %ld bad file(s), named above\n", skipped);
+      return;
+    }
     std::printf("\nsummary: %s, %ld frames, %.1f fps (processing), %.1f s in all\n", what.c_str(),
                 frames, fps(), wall_s);
     if (skipped > 0)
