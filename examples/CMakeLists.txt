@@ -55,6 +55,14 @@ if(HANDPOSE_BUILD_TESTS)
                      -DFAKENECT=${HANDPOSE_FAKENECT} -DDATA=${HANDPOSE_REAL_DATA_DIR}
                      -DDIR=${_tk_dir}/fakenect -P ${CMAKE_CURRENT_SOURCE_DIR}/check_fakenect.cmake)
   endif()
+  # The report in a browser (scripts/deps --with-browser installs Debian's chromium).
+  find_program(HANDPOSE_CHROMIUM NAMES chromium chromium-browser)
+  if(NOT HANDPOSE_CHROMIUM)
+    set(HANDPOSE_CHROMIUM chromium-not-found-run-scripts-deps-with-browser)  # the test fails
+  endif()
+  add_test(NAME track_kinect_report_in_browser
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DCHROMIUM=${HANDPOSE_CHROMIUM}
+                   -DDIR=${_tk_dir}/browser -P ${CMAKE_CURRENT_SOURCE_DIR}/check_report_browser.cmake)
   if(HANDPOSE_OPENNI2_INCLUDE_DIR AND HANDPOSE_OPENNI2_LIBRARY)
     add_test(NAME track_kinect_openni_dummy
              COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/openni

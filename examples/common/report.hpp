@@ -149,6 +149,141 @@ inline void write_svg_xy(const std::string& path, const std::string& title,
     throw std::runtime_error(path + ": cannot write");
 }
 
+/// `v` to 3 significant figures for reading ("44.4", "96.7", "1.31", "163"), whole from 1000.
+[[nodiscard]] inline std::string sig3(double v) {
+  if (!std::isfinite(v))
+    return "-";
+  char buf[32];
+  if (std::abs(v) >= 1000.0)
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+  else
+    std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+/// A colour per name, stable across a report: distinct hues for the first two dozen.
+[[nodiscard]] inline std::string name_colour(std::size_t k) {
+  static constexpr const char* hues[] = {
+      "#4e79a7", "#f28e2b", "#59a14f", "#e15759", "#76b7b2", "#edc948", "#b07aa1", "#ff9da7",
+      "#9c755f", "#bab0ac", "#86bcb6", "#d37295", "#8cd17d", "#b6992d", "#499894", "#1f3b73",
+      "#a0522d", "#2e8b57", "#7b1fa2", "#c0c000", "#00838f", "#5d4037", "#ef6c00", "#303030"};
+  return hues[k % (sizeof hues / sizeof hues[0])];
+}
+
+/// One row of a timeline: a name per frame (empty: nothing that frame).
+struct TimelineRow {
+  std::string label;
+  std::vector<std::string> names;
+};
+
+/// Timeline strips as SVG: per row one coloured cell per frame, the same name the same colour in
+/// every row, a legend under them; hovering a cell names its frame and its name.
+inline void write_svg_timeline(const std::string& path, const std::string& title,
+                               const std::vector<TimelineRow>& rows) {
+  std::vector<std::string> names;  // in order of appearance
+  std::size_t frames = 0;
+  for (const auto& r : rows) {
+    frames = std::max(frames, r.names.size());
+    for (const auto& n : r.names)
+      if (!n.empty() && std::find(names.begin(), names.end(), n) == names.end())
+        names.push_back(n);
+  }
+  const auto colour = [&](const std::string& n) {
+    return name_colour(
+        static_cast<std::size_t>(std::find(names.begin(), names.end(), n) - names.begin()));
+  };
+  const double left = 90, width = 1100, row_h = 22, top = 28;
+  const double cell = frames > 0 ? width / static_cast<double>(frames) : width;
+  const std::size_t legend_rows = (names.size() + 5) / 6;
+  const double height =
+      top + row_h * static_cast<double>(rows.size()) + 26 + 18 * static_cast<double>(legend_rows);
+  std::ofstream out(path);
+  out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << left + width + 10 << "\" height=\""
+      << height << "\" font-family=\"sans-serif\" font-size=\"12\">\n"
+      << "<text x=\"" << left << "\" y=\"18\" font-size=\"14\">" << svg_escape(title) << " ("
+      << frames << " frames)</text>\n";
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const double y = top + row_h * static_cast<double>(k);
+    out << "<text x=\"" << left - 6 << "\" y=\"" << y + 15 << "\" text-anchor=\"end\">"
+        << svg_escape(rows[k].label) << "</text>\n";
+    for (std::size_t f = 0; f < rows[k].names.size(); ++f) {
+      const std::string& n = rows[k].names[f];
+      if (n.empty())
+        continue;
+      out << "<rect x=\"" << left + cell * static_cast<double>(f) << "\" y=\"" << y << "\" width=\""
+          << std::max(cell, 0.5) << "\" height=\"" << row_h - 4 << "\" fill=\"" << colour(n)
+          << "\"><title>frame " << f << ": " << svg_escape(n) << "</title></rect>\n";
+    }
+  }
+  const double ly = top + row_h * static_cast<double>(rows.size()) + 16;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const double x = left + 180.0 * static_cast<double>(k % 6);
+    const double y = ly + 18.0 * static_cast<double>(k / 6);
+    out << "<rect x=\"" << x << "\" y=\"" << y - 10 << "\" width=\"12\" height=\"12\" fill=\""
+        << colour(names[k]) << "\"/><text x=\"" << x + 16 << "\" y=\"" << y << "\">"
+        << svg_escape(names[k]) << "</text>\n";
+  }
+  out << "</svg>\n";
+  out.flush();
+  if (!out)
+    throw std::runtime_error(path + ": cannot write");
+}
+
+/// A heat map of per-frame values in [0, 1] (rows: series, columns: frames; darker is higher,
+/// NaN left blank), frames binned to at most 600 columns, and `winner` (a row index per frame,
+/// -1 none) marked by a dot in its cell; hovering a cell gives its row, frame and value.
+inline void write_svg_heatmap(const std::string& path, const std::string& title,
+                              const std::vector<Series>& rows, const std::vector<int>& winner) {
+  std::size_t frames = winner.size();
+  for (const auto& r : rows)
+    frames = std::max(frames, r.y.size());
+  const std::size_t bin = std::max<std::size_t>(1, (frames + 599) / 600);
+  const std::size_t columns = (frames + bin - 1) / bin;
+  const double left = 110, width = 1080, row_h = 16, top = 28;
+  const double cell = columns > 0 ? width / static_cast<double>(columns) : width;
+  const double height = top + row_h * static_cast<double>(rows.size()) + 24;
+  std::ofstream out(path);
+  out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << left + width + 10 << "\" height=\""
+      << height << "\" font-family=\"sans-serif\" font-size=\"11\">\n"
+      << "<text x=\"" << left << "\" y=\"18\" font-size=\"14\">" << svg_escape(title)
+      << " (darker: more probable; dot: the chosen template"
+      << (bin > 1 ? ", " + std::to_string(bin) + " frames a column" : std::string())
+      << ")</text>\n";
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const double y = top + row_h * static_cast<double>(k);
+    out << "<text x=\"" << left - 6 << "\" y=\"" << y + 12 << "\" text-anchor=\"end\">"
+        << svg_escape(rows[k].name) << "</text>\n";
+    for (std::size_t c = 0; c < columns; ++c) {
+      double sum = 0;
+      int n = 0, won = 0;
+      for (std::size_t f = c * bin; f < std::min(frames, (c + 1) * bin); ++f) {
+        if (f < rows[k].y.size() && std::isfinite(rows[k].y[f])) {
+          sum += rows[k].y[f];
+          ++n;
+        }
+        won += f < winner.size() && winner[f] == static_cast<int>(k) ? 1 : 0;
+      }
+      const double x = left + cell * static_cast<double>(c);
+      if (n > 0) {
+        const double p = std::clamp(sum / n, 0.0, 1.0);
+        const int shade = static_cast<int>(std::lround(245 - 200 * p));
+        out << "<rect x=\"" << x << "\" y=\"" << y << "\" width=\"" << std::max(cell, 0.5)
+            << "\" height=\"" << row_h - 1 << "\" fill=\"rgb(" << shade << "," << shade
+            << ",255)\">"
+            << "<title>" << svg_escape(rows[k].name) << ", frame " << c * bin << ": p "
+            << sig3(sum / n) << "</title></rect>\n";
+      }
+      if (won > 0)
+        out << "<circle cx=\"" << x + cell / 2 << "\" cy=\"" << y + row_h / 2 - 0.5 << "\" r=\""
+            << std::clamp(cell / 3, 1.0, 4.0) << "\" fill=\"#e15759\"/>\n";
+    }
+  }
+  out << "</svg>\n";
+  out.flush();
+  if (!out)
+    throw std::runtime_error(path + ": cannot write");
+}
+
 /// Per-frame series (x = the frame index) on linear axes.
 inline void write_svg_plot(const std::string& path, const std::string& title,
                            const std::string& y_label, const std::vector<Series>& series) {

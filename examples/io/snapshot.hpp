@@ -6,6 +6,7 @@
 // Fig. 6).
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <span>
@@ -18,14 +19,25 @@
 
 namespace handpose::io {
 
+/// An RGB picture of the camera's image, or of a part of it magnified: image pixel (u, v) lands
+/// at ((u - u0) zoom, (v - v0) zoom).
 struct Canvas {
   int width = 640;
   int height = 480;
   std::vector<std::uint8_t> rgb;  ///< row-major RGB
+  double u0 = 0.0, v0 = 0.0, zoom = 1.0;
   Canvas(int w, int h)
       : width(w),
         height(h),
         rgb(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3, 20) {}
+  /// The image's part [u0, u0 + w / zoom) x [v0, v0 + h / zoom), magnified `zoom` times.
+  Canvas(int w, int h, double u0_, double v0_, double zoom_) : Canvas(w, h) {
+    u0 = u0_;
+    v0 = v0_;
+    zoom = zoom_;
+  }
+  /// The radius [canvas px] a cloud point is drawn with: a magnified pixel is a filled square.
+  [[nodiscard]] int point_radius() const { return std::max(0, static_cast<int>(zoom / 2)); }
 
   void dot(double u, double v, const std::array<std::uint8_t, 3>& c, int radius = 0) {
     const int x0 = static_cast<int>(std::lround(u)), y0 = static_cast<int>(std::lround(v));
@@ -46,8 +58,8 @@ struct Canvas {
   bool project(const Eigen::Vector3d& p, const Intrinsics& k, double& u, double& v) const {
     if (!(p.z() > 1e-6) || !p.allFinite())
       return false;
-    u = k.cx + k.fx * p.x() / p.z();
-    v = k.cy + k.fy * p.y() / p.z();
+    u = (k.cx + k.fx * p.x() / p.z() - u0) * zoom;
+    v = (k.cy + k.fy * p.y() / p.z() - v0) * zoom;
     return true;
   }
 };
@@ -76,7 +88,7 @@ void draw_cloud(Canvas& c, const Points& points, const Intrinsics& k,
       continue;
     const double t = std::clamp((p.z() - near) / (far - near), 0.0, 1.0);
     const auto g = static_cast<std::uint8_t>(200.0 - 150.0 * t);
-    c.dot(u, v, {g, g, g});
+    c.dot(u, v, {g, g, g}, c.point_radius());
   }
   for (std::size_t i = 0; i < indices.size() && i < labels.size(); ++i) {
     if (labels[i] < 0)
@@ -84,7 +96,7 @@ void draw_cloud(Canvas& c, const Points& points, const Intrinsics& k,
     const Eigen::Vector3d p = points[indices[i]].template cast<double>();
     double u = 0, v = 0;
     if (c.project(p, k, u, v))
-      c.dot(u, v, cluster_tint(labels[i]));
+      c.dot(u, v, cluster_tint(labels[i]), c.point_radius());
   }
 }
 
@@ -95,7 +107,7 @@ void draw_template(Canvas& c, const Points& model, const Eigen::Isometry3d& T, c
   for (const auto& q : model) {
     double u = 0, v = 0;
     if (c.project(T * q.template cast<double>(), k, u, v))
-      c.dot(u, v, colour);
+      c.dot(u, v, colour, c.point_radius() / 2);
   }
 }
 
@@ -126,7 +138,7 @@ void draw_skeleton(Canvas& c, const Keypoints& kp, const Intrinsics& k,
   for (std::size_t j = 0; j < 21; ++j) {
     double u = 0, v = 0;
     if (c.project(kp[j], k, u, v))
-      c.dot(u, v, {255, 255, 255}, 1);
+      c.dot(u, v, {255, 255, 255}, 1 + c.point_radius() / 2);
   }
 }
 
