@@ -201,11 +201,16 @@ class FreenectSource : public Source {
         die(name_ + ": no depth frame for 5 s after " + std::to_string(frames_) + " frame(s)",
             exit_io);
     }
+    if (depth_of_.empty()) {  // the depth of every raw reading, once
+      depth_of_.resize(std::size_t{1} << 16);
+      for (std::size_t r = 0; r < depth_of_.size(); ++r)
+        depth_of_[r] = disparity_.metres(static_cast<std::uint16_t>(r));
+    }
     in.points.resize(raw_.size());
     for (int v = 0; v < io::kinect_height; ++v) {
       for (int u = 0; u < io::kinect_width; ++u) {
         const std::size_t i = static_cast<std::size_t>(v) * io::kinect_width + u;
-        const double z = disparity_.metres(raw_[i]);
+        const double z = depth_of_[raw_[i]];
         in.points[i] =
             Eigen::Vector3f(static_cast<float>((u - k_.cx) * z / k_.fx),
                             static_cast<float>((v - k_.cy) * z / k_.fy), static_cast<float>(z));
@@ -250,6 +255,7 @@ class FreenectSource : public Source {
   std::uint64_t ticks_ = 0;
   long frames_ = 0;
   io::KinectDisparity disparity_;
+  std::vector<double> depth_of_;  ///< [m] per raw reading (NaN: none)
   io::Intrinsics k_{};
   std::string name_;
 };
