@@ -39,6 +39,15 @@ target_link_libraries(handpose INTERFACE Eigen3::Eigen nanoflann::nanoflann Thre
 # Warnings for our own targets only; never for a host project.
 set(HANDPOSE_WARNINGS $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 
+# The examples' readers and writers (examples/io/: PNG through libpng), for the programs and
+# tests that include them; the library itself has no I/O and needs none of this.
+if(HANDPOSE_BUILD_TESTS OR HANDPOSE_BUILD_EXAMPLES OR HANDPOSE_BUILD_FUZZERS OR
+   HANDPOSE_BUILD_BENCHMARKS OR HANDPOSE_BUILD_COMPARE)
+  find_package(PNG REQUIRED)  # Debian: libpng-dev (scripts/deps)
+  add_library(handpose_examples_io INTERFACE)
+  target_link_libraries(handpose_examples_io INTERFACE PNG::PNG)
+endif()
+
 if(HANDPOSE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -5,7 +5,7 @@ function(handpose_benchmark name)
   add_executable(${name} ${name}.cpp)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests
                                              ${PROJECT_SOURCE_DIR}/examples)
-  target_link_libraries(${name} PRIVATE handpose::handpose benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE handpose::handpose handpose_examples_io benchmark::benchmark)
   target_compile_options(${name} PRIVATE ${HANDPOSE_WARNINGS})
 endfunction()
 
@@ -20,7 +20,7 @@ handpose_benchmark(fitting_bench)
 add_executable(stochastic_success stochastic_success.cpp)
 target_include_directories(stochastic_success PRIVATE ${PROJECT_SOURCE_DIR}/tests
                                                       ${PROJECT_SOURCE_DIR}/examples)
-target_link_libraries(stochastic_success PRIVATE handpose::handpose)
+target_link_libraries(stochastic_success PRIVATE handpose::handpose handpose_examples_io)
 target_compile_options(stochastic_success PRIVATE ${HANDPOSE_WARNINGS})
 
 # Not timings either: time and memory against input size, and the long run (issue #7).
@@ -28,7 +28,7 @@ foreach(tool scaling soak)
   add_executable(${tool} ${tool}.cpp)
   target_include_directories(${tool} PRIVATE ${PROJECT_SOURCE_DIR}/tests
                                              ${PROJECT_SOURCE_DIR}/examples)
-  target_link_libraries(${tool} PRIVATE handpose::handpose)
+  target_link_libraries(${tool} PRIVATE handpose::handpose handpose_examples_io)
   target_compile_options(${tool} PRIVATE ${HANDPOSE_WARNINGS})
 endforeach()
 

@@ -1,15 +1,15 @@
 add_executable(quickstart quickstart.cpp)
-target_link_libraries(quickstart PRIVATE handpose::handpose)
+target_link_libraries(quickstart PRIVATE handpose::handpose handpose_examples_io)
 target_compile_options(quickstart PRIVATE ${HANDPOSE_WARNINGS})
 
 # Accuracy against the synthetic ground truth (see README, "How good is it").
 add_executable(evaluate evaluate.cpp)
-target_link_libraries(evaluate PRIVATE handpose::handpose)
+target_link_libraries(evaluate PRIVATE handpose::handpose handpose_examples_io)
 target_compile_options(evaluate PRIVATE ${HANDPOSE_WARNINGS})
 
 # Accuracy on labelled real frames (a manifest, e.g. ../shared/data/real/asl_kinect_dev).
 add_executable(evaluate_real evaluate_real.cpp)
-target_link_libraries(evaluate_real PRIVATE handpose::handpose)
+target_link_libraries(evaluate_real PRIVATE handpose::handpose handpose_examples_io)
 target_compile_options(evaluate_real PRIVATE ${HANDPOSE_WARNINGS})
 
 # The program most users meet first (README quick start): a Kinect v1 (libfreenect), OpenNI2
@@ -18,7 +18,7 @@ target_compile_options(evaluate_real PRIVATE ${HANDPOSE_WARNINGS})
 # without --device / --oni (Debian's OpenNI2 has no Kinect v1 driver).
 add_executable(track_kinect track_kinect/main.cpp)
 target_include_directories(track_kinect PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(track_kinect PRIVATE handpose::handpose)
+target_link_libraries(track_kinect PRIVATE handpose::handpose handpose_examples_io)
 target_compile_options(track_kinect PRIVATE ${HANDPOSE_WARNINGS})
 
 # Links track_kinect with sensor library NAME when its header and library are found, defining
@@ -116,7 +116,7 @@ endif()
 # Short examples: segmentation of a file, the templates as PLY, ICP of two files.
 foreach(name segment_scene make_templates register_pair)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE handpose::handpose)
+  target_link_libraries(${name} PRIVATE handpose::handpose handpose_examples_io)
   target_compile_options(${name} PRIVATE ${HANDPOSE_WARNINGS})
 endforeach()
 if(HANDPOSE_BUILD_TESTS)

@@ -38,7 +38,7 @@ set(handpose_test_sources
 function(handpose_test_target name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                              ${PROJECT_SOURCE_DIR}/examples)
-  target_link_libraries(${name} PRIVATE handpose::handpose Catch2::Catch2WithMain)
+  target_link_libraries(${name} PRIVATE handpose::handpose handpose_examples_io Catch2::Catch2WithMain)
   target_compile_definitions(${name} PRIVATE
     HANDPOSE_REAL_DATA_DIR="${HANDPOSE_REAL_DATA_DIR}"
     HANDPOSE_GOLDEN_TRACE="${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_trace.txt"
@@ -61,7 +61,7 @@ catch_discover_tests(handpose_io_memory_tests)
 add_executable(handpose_golden_record golden/record_golden.cpp)
 target_include_directories(handpose_golden_record PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                                           ${PROJECT_SOURCE_DIR}/examples)
-target_link_libraries(handpose_golden_record PRIVATE handpose::handpose)
+target_link_libraries(handpose_golden_record PRIVATE handpose::handpose handpose_examples_io)
 target_compile_options(handpose_golden_record PRIVATE ${HANDPOSE_WARNINGS})
 
 # Built for this machine's whole instruction set, as many users build, with a plain operator
@@ -71,7 +71,7 @@ include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag(-march=native HANDPOSE_HAS_MARCH_NATIVE)
 if(HANDPOSE_HAS_MARCH_NATIVE)
   add_executable(handpose_native_alignment alignment/misaligned_new.cpp)
-  target_link_libraries(handpose_native_alignment PRIVATE handpose::handpose)
+  target_link_libraries(handpose_native_alignment PRIVATE handpose::handpose handpose_examples_io)
   # GCC 12 takes Eigen's AVX-512 reductions (predux, in avx512fintrin.h) for reads of
   # uninitialised values, a false positive of Eigen's own code outside handpose.
   target_compile_options(handpose_native_alignment PRIVATE ${HANDPOSE_WARNINGS} -march=native
@@ -90,7 +90,7 @@ foreach(h IN LISTS public_headers)
   list(APPEND self_contained_srcs ${CMAKE_CURRENT_BINARY_DIR}/self_contained/${id}.cpp)
 endforeach()
 add_library(handpose_header_check OBJECT ${self_contained_srcs})
-target_link_libraries(handpose_header_check PRIVATE handpose::handpose)
+target_link_libraries(handpose_header_check PRIVATE handpose::handpose handpose_examples_io)
 target_compile_options(handpose_header_check PRIVATE ${HANDPOSE_WARNINGS})
 
 # A cloud type that does not fit gets a compile error that names the concept.

@@ -12,7 +12,7 @@ find_package(OpenMP QUIET COMPONENTS CXX)
 
 add_executable(compare compare.cpp)
 target_include_directories(compare PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/examples)
-target_link_libraries(compare PRIVATE handpose::handpose)
+target_link_libraries(compare PRIVATE handpose::handpose handpose_examples_io)
 target_compile_options(compare PRIVATE ${HANDPOSE_WARNINGS})
 target_compile_definitions(compare PRIVATE HANDPOSE_REAL_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/real")
 
