@@ -33,7 +33,8 @@ set(handpose_test_sources
   golden/golden_trace_test.cpp
   io/io_test.cpp
   examples/failure_test.cpp
-  examples/fakenect_test.cpp)
+  examples/fakenect_test.cpp
+  examples/oni_test.cpp)
 
 function(handpose_test_target name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}

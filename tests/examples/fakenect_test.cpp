@@ -11,9 +11,11 @@
 
 #include <io/fakenect.hpp>
 #include <support/catch.hpp>
+#include <support/errors.hpp>
 
 namespace io = handpose::io;
 namespace fs = std::filesystem;
+using handpose::test::message_of;
 
 namespace {
 
@@ -21,15 +23,6 @@ fs::path scratch(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("handpose_fakenect_test_" + name);
   fs::remove_all(d);
   return d;
-}
-
-std::string message_of(auto&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(nothing thrown)";
 }
 
 }  // namespace

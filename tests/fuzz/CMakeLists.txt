@@ -1,5 +1,5 @@
 # libFuzzer targets for the examples' loaders (clang only): built with HANDPOSE_BUILD_FUZZERS=ON.
-foreach(name png ply pcd gt_log)
+foreach(name png ply pcd gt_log oni)
   add_executable(fuzz_${name} fuzz_${name}.cpp)
   target_link_libraries(fuzz_${name} PRIVATE Eigen3::Eigen handpose_examples_io)
   target_compile_features(fuzz_${name} PRIVATE cxx_std_20)
