@@ -67,6 +67,10 @@ if(HANDPOSE_BUILD_TESTS)
     add_test(NAME track_kinect_openni_dummy
              COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/openni
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/check_openni.cmake)
+    # A recording played back by OpenNI2's player, end to end (issue 24).
+    add_test(NAME track_kinect_oni
+             COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDATA=${HANDPOSE_REAL_DATA_DIR}
+                     -DDIR=${_tk_dir}/oni -P ${CMAKE_CURRENT_SOURCE_DIR}/check_oni.cmake)
   endif()
   add_test(NAME track_kinect_nyu_depth_png
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:track_kinect> -DDIR=${_tk_dir}/nyu

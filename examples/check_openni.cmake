@@ -1,8 +1,7 @@
 # track_kinect --device through OpenNI2 with no sensor attached (issue 24): Debian's OpenNI2
 # ships a DummyDevice driver (URI "Dummy", a 320 x 240 depth pattern without a field of view),
 # which runs the live code path end to end: the device, the stream, the intrinsics' fallback,
-# the frame loop and --record. A recording of it does not play back (Debian's OniFile player
-# spins at start: benchmarks/README.md, "Sensors"), so --oni is not run here.
+# the frame loop and --record; the recording then plays back through --oni as it was seen.
 # -DEXE=track_kinect -DDIR=scratch folder
 file(REMOVE_RECURSE ${DIR})
 file(MAKE_DIRECTORY ${DIR})
@@ -23,10 +22,32 @@ execute_process(COMMAND ${CMAKE_COMMAND} -DFILE=${DIR}/dummy.jsonl -DCOUNT=5
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "--device Dummy: dummy.jsonl does not hold the 5 frames")
 endif()
-file(SIZE ${DIR}/dummy.oni size)
-if(size LESS 1000)
-  message(FATAL_ERROR "--record: ${DIR}/dummy.oni holds ${size} bytes")
+execute_process(COMMAND ${EXE} --oni ${DIR}/dummy.oni --quiet --json ${DIR}/replay.jsonl
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err TIMEOUT 120)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "summary: [^,]*dummy.oni, 5 frames")
+  message(FATAL_ERROR "--oni dummy.oni: exit ${rc}, expected 5 frames:\n${out}\n${err}")
 endif()
+# The recording keeps the field of view it was recorded with: the same hand on every frame.
+file(STRINGS ${DIR}/dummy.jsonl seen)
+file(STRINGS ${DIR}/replay.jsonl played)
+foreach(k RANGE 4)
+  list(GET seen ${k} a)
+  list(GET played ${k} b)
+  string(JSON ta GET "${a}" tracks)
+  string(JSON tb GET "${b}" tracks)
+  string(JSON na LENGTH "${ta}")
+  string(JSON nb LENGTH "${tb}")
+  if(NOT na EQUAL nb)
+    message(FATAL_ERROR "frame ${k}: ${na} tracks seen live, ${nb} played back")
+  endif()
+  if(na GREATER 0)
+    string(JSON ga GET "${ta}" 0 matched_template)
+    string(JSON gb GET "${tb}" 0 matched_template)
+    if(NOT ga STREQUAL gb)
+      message(FATAL_ERROR "frame ${k}: ${ga} seen live, ${gb} played back")
+    endif()
+  endif()
+endforeach()
 execute_process(COMMAND ${EXE} --device NoSuchSensor --quiet
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err TIMEOUT 120)
 if(NOT rc EQUAL 1 OR NOT err MATCHES "cannot open the depth sensor")

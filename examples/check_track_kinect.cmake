@@ -93,7 +93,7 @@ elseif(CASE STREQUAL "pcd")
   expect_contains("${out}" "summary: 1 pcd file(s), 1 frames")
 elseif(CASE STREQUAL "bad")
   # A wrong command line: exit 2 and one line, before anything runs.
-  foreach(args "--bogus" "--synthetic;nope" "--depth-encoding;rgb" "--frames;many" "--record;x.oni"
+  foreach(args "--bogus" "--synthetic;nope" "--depth-encoding;rgb" "--frames;many" "--record"
           "--ply;--quiet" "--synthetic;ball;--ply;${DIR}"
           # Numbers out of their domain, not cast or wrapped (issue 23, groups 2, 7, 8).
           "--synthetic;static;--hand-distance;0" "--synthetic;static;--hand-distance;100"
@@ -131,7 +131,7 @@ elseif(CASE STREQUAL "bad")
   expect_contains("${err}" "--max-depth applies to --depth-png only, not to --ply")
   execute_process(COMMAND ${EXE} --synthetic static --intrinsics 500,500,320,240
                   ERROR_VARIABLE err OUTPUT_QUIET)
-  expect_contains("${err}" "--intrinsics applies to --depth-png and --freenect only, not to --synthetic")
+  expect_contains("${err}" "--intrinsics applies to --depth-png, --freenect, --oni and --device only, not to --synthetic")
   execute_process(COMMAND ${EXE} --freenect 64 ERROR_VARIABLE err OUTPUT_QUIET)
   expect_contains("${err}" "--freenect must lie within 0-63, not '64'")
   # A seed past 2^53 is taken whole, not through a double.

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Copyright (c) 2026 the handpose authors
-// track_kinect's Kinect v1 through libfreenect (a connected sensor, or a fakenect dump replayed
-// by Debian's fakenect library), and the fakenect recorder that saves any 640 x 480 source.
+// track_kinect's Kinect v1 through libfreenect: a connected sensor, or a fakenect dump replayed
+// by Debian's fakenect library.
 #pragma once
 
 #include <chrono>
@@ -17,6 +17,7 @@
 
 #include "io/fakenect.hpp"
 #include "track_kinect/failure.hpp"
+#include "track_kinect/recorders.hpp"
 #include "track_kinect/sources.hpp"
 
 #if HANDPOSE_HAVE_FREENECT
@@ -24,92 +25,6 @@
 #endif
 
 namespace track_kinect {
-
-/// A synthetic frame's truth beside a fakenect dump (handpose_truth.tsv, one line per depth
-/// frame): replaying the dump scores the accuracy as the synthetic source does.
-inline constexpr const char* truth_file_name = "handpose_truth.tsv";
-
-inline std::string truth_line(const hs::FrameTruth& t) {
-  std::ostringstream s;
-  s.precision(17);
-  const auto pose = [&](const Eigen::Isometry3d& T) {
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 4; ++c)
-        s << '\t' << T.matrix()(r, c);
-  };
-  s << t.gesture << '\t' << (t.object.empty() ? "-" : t.object) << '\t' << (t.touching ? 1 : 0)
-    << '\t' << handpose::handedness_name(t.handedness);
-  pose(t.T_camera_hand);
-  pose(t.T_camera_object);
-  return s.str();
-}
-
-/// The truths of handpose_truth.tsv in `dir`, one per depth frame; empty when there is none.
-/// @throws std::runtime_error naming the file and line of a malformed line
-inline std::vector<hs::FrameTruth> read_truths(const fs::path& dir) {
-  std::vector<hs::FrameTruth> out;
-  std::ifstream in(dir / truth_file_name);
-  std::string line;
-  for (long n = 1; std::getline(in, line); ++n) {
-    std::istringstream s(line);
-    hs::FrameTruth t;
-    std::string object, hand;
-    int touching = 0;
-    s >> t.gesture >> object >> touching >> hand;
-    for (auto* T : {&t.T_camera_hand, &t.T_camera_object})
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c)
-          s >> T->matrix()(r, c);
-    if (!s || (hand != "right" && hand != "left"))
-      throw std::runtime_error((dir / truth_file_name).string() + " line " + std::to_string(n) +
-                               ": not a frame's truth");
-    t.object = object == "-" ? "" : object;
-    t.touching = touching != 0;
-    t.handedness = hand == "left" ? handpose::Handedness::left : handpose::Handedness::right;
-    out.push_back(std::move(t));
-  }
-  return out;
-}
-
-/// --record-fakenect DIR: every frame as the Kinect v1's raw readings (the depth of each
-/// point, KinectDisparity), and a synthetic frame's truth beside them.
-class FakenectRecorder {
- public:
-  explicit FakenectRecorder(const std::string& dir) : writer_(dir) {
-    truth_.open(writer_.dir() / truth_file_name, std::ios::trunc);
-  }
-  /// @throws Failure (exit_io) for a frame that is not 640 x 480, or a write that fails
-  void add(const Input& in, double time_s, const std::vector<std::uint16_t>* raw) {
-    if (in.width != io::kinect_width || in.height != io::kinect_height)
-      die("--record-fakenect: fakenect replays 640 x 480 depth images; this frame is " +
-              (in.width > 0 ? std::to_string(in.width) + " x " + std::to_string(in.height)
-                            : std::string("not an image")),
-          exit_io);
-    if (raw == nullptr) {
-      raw_.resize(in.points.size());
-      for (std::size_t i = 0; i < in.points.size(); ++i)
-        raw_[i] = disparity_.raw(in.points[i].z());
-      raw = &raw_;
-    }
-    try {
-      writer_.write_depth(*raw, time_s);
-    } catch (const std::exception& e) {
-      die(e.what(), exit_io);
-    }
-    if (in.truth) {
-      truth_ << truth_line(*in.truth) << '\n';
-      truth_.flush();
-      if (!truth_)
-        die((writer_.dir() / truth_file_name).string() + ": cannot write", exit_io);
-    }
-  }
-
- private:
-  io::FakenectWriter writer_;
-  std::ofstream truth_;
-  io::KinectDisparity disparity_;
-  std::vector<std::uint16_t> raw_;
-};
 
 #if HANDPOSE_HAVE_FREENECT
 /// A Kinect v1 through libfreenect's callback API, depth in the raw 11-bit mode (the one mode
@@ -125,7 +40,7 @@ class FreenectSource : public Source {
     if (const char* dump = std::getenv("FAKENECT_PATH")) {
       try {
         s->index_.emplace(dump);
-        s->truths_ = read_truths(dump);
+        s->truths_ = read_truths(fs::path(dump) / truth_file_name);
       } catch (const std::exception& e) {
         why = e.what();
         return nullptr;

@@ -4,8 +4,8 @@
 // track_kinect: hand (and grasped object) pose from a depth camera, frame by frame, with a live
 // view like the paper's interface (Fig. 5), JSON lines, a picture report and a summary.
 //
-// With no arguments it uses a connected OpenNI2 sensor if there is one, else it plays the
-// built-in synthetic `ball` scene. Run `track_kinect --help` for the sources and outputs.
+// With no arguments it uses a Kinect v1 through libfreenect, else an OpenNI2 sensor, else it
+// plays the built-in synthetic `ball` scene. Run `track_kinect --help` for the sources and outputs.
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -20,6 +20,7 @@
 #include "track_kinect/live_view.hpp"
 #include "track_kinect/make_source.hpp"
 #include "track_kinect/options.hpp"
+#include "track_kinect/recorders.hpp"
 #include "track_kinect/report.hpp"
 #include "track_kinect/sources.hpp"
 #include "track_kinect/stats.hpp"
@@ -43,14 +44,17 @@ int run(int argc, char** argv) {
   std::optional<Report> report;
   if (!o.report.empty())
     report.emplace(o.report, total);
-  std::optional<FakenectRecorder> recorder;
+  std::optional<FakenectRecorder> fakenect;
   if (!o.record_fakenect.empty()) {
     try {
-      recorder.emplace(o.record_fakenect);
+      fakenect.emplace(o.record_fakenect);
     } catch (const std::exception& e) {
       die(e.what(), exit_io);
     }
   }
+  std::optional<OniRecorder> oni;
+  if (!o.record.empty())
+    oni.emplace(o.record);
   const bool tty = isatty(STDOUT_FILENO) != 0;
   for (const int sig : {SIGINT, SIGTERM})
     std::signal(sig, [](int) { g_stop = true; });
@@ -71,14 +75,17 @@ int run(int argc, char** argv) {
       const long frame = stats.frames;
       const std::string context =
           "frame " + std::to_string(frame) + (in.label.empty() ? "" : " (" + in.label + ")");
-      if (recorder) {
+      const double time_s = in.stamp_s.value_or(static_cast<double>(frame) / 30.0);
+      if (fakenect) {
         const std::vector<std::uint16_t>* raw = nullptr;
 #if HANDPOSE_HAVE_FREENECT
         if (const auto* k = dynamic_cast<const FreenectSource*>(src.get()))
           raw = &k->raw();  // the sensor's own readings, unchanged
 #endif
-        recorder->add(in, in.stamp_s.value_or(static_cast<double>(frame) / 30.0), raw);
+        fakenect->add(in, time_s, raw);
       }
+      if (oni)
+        oni->add(in, time_s, src->intrinsics());
       try {
         // A source without time stamps (files) is taken as frames 1/30 s apart.
         const handpose::FrameResult& r =

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "track_kinect/freenect.hpp"
+#include "track_kinect/openni.hpp"
 #include "track_kinect/sources.hpp"
 
 namespace track_kinect {
@@ -19,9 +20,9 @@ inline std::unique_ptr<Source> make_source(Options& o) {
   if (o.source == "ply" || o.source == "pcd" || o.source == "depth-png")
     return std::make_unique<FileSource>(o);
   std::string why;
-#if HANDPOSE_HAVE_FREENECT
   const std::optional<io::Intrinsics> k =
       o.intrinsics_given ? std::optional(o.depth.intrinsics) : std::nullopt;
+#if HANDPOSE_HAVE_FREENECT
   if (o.source == "freenect") {
     auto s = FreenectSource::open(o.freenect_index, k, why);
     if (!s)
@@ -43,13 +44,13 @@ inline std::unique_ptr<Source> make_source(Options& o) {
 #endif
 #if HANDPOSE_HAVE_OPENNI2
   if (o.source == "device" || o.source == "oni") {
-    auto s = OpenNiSource::open(o.uri, o.source == "oni", o.record, why);
+    auto s = OpenNiSource::open(o.uri, o.source == "oni", k, why);
     if (!s)
       die(why, exit_io);
     return s;
   }
   // No source named: a sensor if one is connected, else the synthetic scene.
-  if (auto s = OpenNiSource::open("", false, "", why)) {
+  if (auto s = OpenNiSource::open("", false, k, why)) {
     o.source = "device";
     return s;
   }
@@ -58,6 +59,7 @@ inline std::unique_ptr<Source> make_source(Options& o) {
                why.c_str(), o.sequence.c_str());
 #else
   (void)why;
+  (void)k;
   if (o.source == "device" || o.source == "oni")
     die("built without OpenNI2: install libopenni2-dev (Debian) and rebuild", exit_io);
   std::fprintf(stderr,

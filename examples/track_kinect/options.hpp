@@ -39,9 +39,13 @@ Sources (one; default: a Kinect v1 through libfreenect, else an OpenNI2 sensor, 
                         11-bit depth, 1/z = -0.0030711016 raw + 3.3309495161 (Burrus), the
                         Kinect v1's intrinsics 575.8,575.8,319.5,239.5 unless --intrinsics;
                         a fakenect dump with `fakenect DUMP track_kinect --freenect`
-  --device [URI]        a live OpenNI2 depth stream (the first device, or URI)
-  --oni FILE            an OpenNI2 recording, frame by frame
-  --record FILE         with --device: also record the stream to FILE (.oni)
+  --device [URI]        a live OpenNI2 depth stream (the first device, or URI), with the
+                        intrinsics of its field of view unless --intrinsics
+  --oni FILE            an OpenNI2 recording, frame by frame (a recording without a principal
+                        point: the image's centre unless --intrinsics)
+  --record FILE         any image source saved as an OpenNI2 recording (.oni; depth in mm,
+                        the focal lengths as its field of view; a synthetic scene's truth
+                        beside it in FILE.truth.tsv)
   --record-fakenect DIR any 640 x 480 source saved as a fakenect dump in DIR (raw readings
                         as --freenect reads them; a synthetic scene's truth beside them)
   --ply PATH...         PLY clouds, or folders of them (in name order)
@@ -253,15 +257,14 @@ inline Options parse(int argc, char** argv) {
     }
   }
   // An option that the chosen source would ignore is an error: the user meant something else.
-  if (!o.record.empty() && o.source != "device")
-    die("--record needs --device");
   if (!synthetic_only.empty() && !o.source.empty() && o.source != "synthetic")
     die(synthetic_only.front() + " applies to --synthetic only, not to --" + o.source);
   if (!depth_only.empty() && o.source != "depth-png")
     die(depth_only.front() + " applies to --depth-png only" +
         (o.source.empty() ? std::string() : ", not to --" + o.source));
-  if (o.intrinsics_given && o.source != "depth-png" && o.source != "freenect")
-    die("--intrinsics applies to --depth-png and --freenect only" +
+  if (o.intrinsics_given && o.source != "depth-png" && o.source != "freenect" &&
+      o.source != "oni" && o.source != "device")
+    die("--intrinsics applies to --depth-png, --freenect, --oni and --device only" +
         (o.source.empty() ? std::string() : ", not to --" + o.source));
   if (o.skip_bad_files && o.source != "ply" && o.source != "pcd" && o.source != "depth-png")
     die("--skip-bad-files applies to --ply, --pcd and --depth-png only");

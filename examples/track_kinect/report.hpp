@@ -161,10 +161,9 @@ class Report {
     // The box of the matched templates and the fitted keypoints in the image (the hand, not
     // its arm), a margin round it, magnified to about 480 px.
     double lo_u = 1e300, lo_v = 1e300, hi_u = -1e300, hi_v = -1e300;
-    const io::Canvas image(1, 1);
     const auto extend = [&](const Eigen::Vector3d& p) {
       double u = 0, v = 0;
-      if (image.project(p, k, u, v)) {
+      if (io::image_pixel(p, k, u, v)) {
         lo_u = std::min(lo_u, u), hi_u = std::max(hi_u, u);
         lo_v = std::min(lo_v, v), hi_v = std::max(hi_v, v);
       }
