@@ -123,19 +123,26 @@ inline void write_svg_xy(const std::string& path, const std::string& title,
                                   "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
   for (std::size_t s = 0; s < series.size(); ++s) {
     const char* c = colours[s % 10];
-    std::string d;
-    bool pen = false;
-    for (std::size_t i = 0; i < series[s].y.size(); ++i) {
-      const double x = fx(x_of(series[s], i)), v = fx(series[s].y[i]);
-      if (!std::isfinite(x) || !std::isfinite(v)) {
-        pen = false;
+    std::string d, dots;
+    const std::size_t n = series[s].y.size();
+    const auto drawn = [&](std::size_t i) {
+      return i < n && std::isfinite(fx(x_of(series[s], i))) && std::isfinite(fx(series[s].y[i]));
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!drawn(i))
         continue;
-      }
-      std::snprintf(buf, sizeof buf, "%c%.1f %.1f ", pen ? 'L' : 'M', X(x), Y(v));
+      const double x = X(fx(x_of(series[s], i))), y = Y(fx(series[s].y[i]));
+      const bool pen = i > 0 && drawn(i - 1);
+      std::snprintf(buf, sizeof buf, "%c%.1f %.1f ", pen ? 'L' : 'M', x, y);
       d += buf;
-      pen = true;
+      if (!pen && !drawn(i + 1)) {  // a point with no line to either side: a dot, seen
+        std::snprintf(buf, sizeof buf, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"2.5\" fill=\"%s\"/>\n",
+                      x, y, c);
+        dots += buf;
+      }
     }
-    out << "<path d=\"" << d << "\" fill=\"none\" stroke=\"" << c << "\" stroke-width=\"1.6\"/>\n";
+    out << "<path d=\"" << d << "\" fill=\"none\" stroke=\"" << c << "\" stroke-width=\"1.6\"/>\n"
+        << dots;
     std::snprintf(buf, sizeof buf,
                   "<rect x=\"%g\" y=\"%g\" width=\"14\" height=\"4\" fill=\"%s\"/>"
                   "<text x=\"%g\" y=\"%g\">",

@@ -19,6 +19,16 @@
 
 namespace handpose::io {
 
+/// The image pixel (u, v) of a camera-frame point [m] by the pinhole `k`; false when it is
+/// behind the camera.
+inline bool image_pixel(const Eigen::Vector3d& p, const Intrinsics& k, double& u, double& v) {
+  if (!(p.z() > 1e-6) || !p.allFinite())
+    return false;
+  u = k.cx + k.fx * p.x() / p.z();
+  v = k.cy + k.fy * p.y() / p.z();
+  return true;
+}
+
 /// An RGB picture of the camera's image, or of a part of it magnified: image pixel (u, v) lands
 /// at ((u - u0) zoom, (v - v0) zoom).
 struct Canvas {
@@ -37,7 +47,10 @@ struct Canvas {
     zoom = zoom_;
   }
   /// The radius [canvas px] a cloud point is drawn with: a magnified pixel is a filled square.
-  [[nodiscard]] int point_radius() const { return std::max(0, static_cast<int>(zoom / 2)); }
+  /// A square of 2 r + 1 pixels covers a magnified pixel's zoom, so neighbours leave no gap.
+  [[nodiscard]] int point_radius() const {
+    return std::max(0, static_cast<int>(std::ceil(0.5 * (zoom - 1.0))));
+  }
 
   void dot(double u, double v, const std::array<std::uint8_t, 3>& c, int radius = 0) {
     const int x0 = static_cast<int>(std::lround(u)), y0 = static_cast<int>(std::lround(v));
@@ -54,12 +67,13 @@ struct Canvas {
       }
     }
   }
-  /// Projects a camera-frame point [m] with the pinhole `k`; false when behind the camera.
+  /// Projects a camera-frame point [m] with the pinhole `k` onto the canvas; false when
+  /// behind the camera.
   bool project(const Eigen::Vector3d& p, const Intrinsics& k, double& u, double& v) const {
-    if (!(p.z() > 1e-6) || !p.allFinite())
+    if (!image_pixel(p, k, u, v))
       return false;
-    u = (k.cx + k.fx * p.x() / p.z() - u0) * zoom;
-    v = (k.cy + k.fy * p.y() / p.z() - v0) * zoom;
+    u = (u - u0) * zoom;
+    v = (v - v0) * zoom;
     return true;
   }
 };
