@@ -16,6 +16,7 @@ option(HANDPOSE_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" O
 option(HANDPOSE_INSTALL "Generate install rules" ${PROJECT_IS_TOP_LEVEL})
 option(HANDPOSE_BUILD_COMPARE
        "Build benchmarks/compare (handpose against PCL and Open3D, where found)" OFF)
+option(HANDPOSE_BUILD_PYTHON "Build the Python module (pybind11, NumPy)" OFF)
 option(HANDPOSE_BUILD_FUZZERS "Build the libFuzzer targets of the examples' loaders (clang)" OFF)
 
 if(NOT TARGET Eigen3::Eigen)
@@ -63,6 +64,9 @@ if(HANDPOSE_BUILD_FUZZERS)
 endif()
 if(HANDPOSE_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+if(HANDPOSE_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(HANDPOSE_BUILD_COMPARE)
   add_subdirectory(benchmarks/compare)

@@ -1,0 +1,28 @@
+# The Python module `handpose` (issue 25), built from Debian's pybind11 (pybind11-dev) for
+# Debian's interpreter, whose NumPy and pytest scripts/deps installs (python3-numpy,
+# python3-pytest); another interpreter with -DPython3_EXECUTABLE=...
+if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 2.10 CONFIG REQUIRED)
+
+pybind11_add_module(handpose_python MODULE NO_EXTRAS src/module.cpp)
+set_target_properties(handpose_python PROPERTIES OUTPUT_NAME handpose
+                      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+target_link_libraries(handpose_python PRIVATE handpose::handpose)
+target_compile_options(handpose_python PRIVATE ${HANDPOSE_WARNINGS})
+
+if(HANDPOSE_INSTALL)
+  install(TARGETS handpose_python LIBRARY DESTINATION ${Python3_SITEARCH})
+endif()
+
+if(HANDPOSE_BUILD_TESTS)
+  # One ctest entry, run alone: its GIL test times two threads against one.
+  add_test(NAME python_tests
+           COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  set_tests_properties(python_tests PROPERTIES RUN_SERIAL TRUE
+                       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
+endif()

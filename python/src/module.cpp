@@ -1,0 +1,287 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Copyright (c) 2026 the handpose authors
+// The Python module `handpose` (issue 25): NumPy arrays in and out, read in place through the
+// point-cloud concept (StridedPoints) where their layout allows, the GIL released around the
+// work, the C++ parameters as keyword arguments with their defaults and their messages.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <variant>
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <handpose/cloud/strided_points.hpp>
+#include <handpose/core/status.hpp>
+#include <handpose/core/version.hpp>
+#include <handpose/registration/icp.hpp>
+#include <handpose/registration/rigid.hpp>
+#include <handpose/search/kdtree.hpp>
+#include <handpose/segmentation/dbscan.hpp>
+
+namespace py = pybind11;
+namespace hp = handpose;
+
+namespace {
+
+/// An (N, 3) float32 or float64 array seen as points, without a copy when each point's three
+/// coordinates are adjacent (C order, or rows taken with a step); else a C-ordered copy, kept.
+struct Points {
+  py::array array;  ///< what the view reads (the caller's array, or the copy)
+  std::variant<hp::StridedPoints<float>, hp::StridedPoints<double>> view;
+};
+
+template <class S>
+hp::StridedPoints<S> strided(const py::array& a) {
+  const auto item = static_cast<py::ssize_t>(sizeof(S));
+  return {static_cast<const S*>(a.data()), static_cast<std::size_t>(a.shape(0)),
+          static_cast<std::size_t>(a.strides(0) / item)};
+}
+
+Points points_of(const py::handle& obj, const char* name) {
+  if (!py::isinstance<py::array>(obj))
+    throw py::type_error(std::string(name) + ": expected a NumPy array of shape (N, 3)");
+  py::array a = py::reinterpret_borrow<py::array>(obj);
+  const bool f32 = a.dtype().is(py::dtype::of<float>());
+  const bool f64 = a.dtype().is(py::dtype::of<double>());
+  if (!f32 && !f64)
+    throw py::type_error(std::string(name) + ": dtype must be float32 or float64, not " +
+                         std::string(py::str(a.dtype())));
+  if (a.ndim() != 2 || a.shape(1) != 3)
+    throw py::value_error(std::string(name) + ": expected shape (N, 3), got " +
+                          std::string(py::str(a.attr("shape"))));
+  const py::ssize_t item = a.itemsize();
+  const bool in_place =
+      a.strides(1) == item && a.strides(0) >= 3 * item && a.strides(0) % item == 0;
+  if (!in_place || a.shape(0) == 0)
+    a = py::array::ensure(a, py::array::c_style | py::array::forcecast);
+  if (f32)
+    return {a, strided<float>(a)};
+  return {a, strided<double>(a)};
+}
+
+py::array_t<double> matrix_of(const Eigen::Isometry3d& T) {
+  py::array_t<double> out({4, 4});
+  auto m = out.mutable_unchecked<2>();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      m(r, c) = T.matrix()(r, c);
+  return out;
+}
+
+Eigen::Isometry3d pose_of(const py::object& obj, const char* name) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  if (obj.is_none())
+    return T;
+  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a || a.ndim() != 2 || a.shape(0) != 4 || a.shape(1) != 4)
+    throw py::value_error(std::string(name) + ": expected a (4, 4) pose");
+  auto m = a.unchecked<2>();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      T.matrix()(r, c) = m(r, c);
+  if (!T.matrix().allFinite())
+    throw py::value_error(std::string(name) + ": the pose has a value that is not finite");
+  return T;
+}
+
+using View = std::variant<hp::StridedPoints<float>, hp::StridedPoints<double>>;
+using Tree =
+    std::variant<hp::KdTree<hp::StridedPoints<float>>, hp::KdTree<hp::StridedPoints<double>>>;
+
+/// A kd-tree over the caller's array, which it keeps alive and reads in place.
+class PyKdTree {
+ public:
+  PyKdTree(const py::handle& points, std::size_t max_leaf_size)
+      : points_(points_of(points, "points")),
+        view_(std::make_unique<View>(points_.view)),
+        tree_(make_tree(*view_, hp::KdTreeParams{.max_leaf_size = max_leaf_size})) {}
+  PyKdTree(const PyKdTree&) = delete;
+  PyKdTree& operator=(const PyKdTree&) = delete;
+
+  /// Per query: the nearest point's index (-1: none) and its squared distance [m^2].
+  py::tuple nearest(const py::handle& queries, double max_distance) const {
+    const Points q = points_of(queries, "queries");
+    const auto n =
+        static_cast<py::ssize_t>(std::visit([](const auto& v) { return v.count; }, q.view));
+    py::array_t<std::int64_t> index(n);
+    py::array_t<double> d2(n);
+    auto* out_i = index.mutable_data();
+    auto* out_d = d2.mutable_data();
+    {
+      py::gil_scoped_release free;
+      std::visit(
+          [&](const auto& tree, const auto& qv) {
+            using Q = std::decay_t<decltype(qv)>;
+            for (std::size_t i = 0; i < qv.count; ++i) {
+              const auto p = hp::CloudTraits<Q>::point(qv, i);
+              const auto nb =
+                  std::isfinite(max_distance) ? tree.nearest(p, max_distance) : tree.nearest(p);
+              out_i[i] = nb ? static_cast<std::int64_t>(nb->index) : -1;
+              out_d[i] = nb ? nb->squared_distance : std::numeric_limits<double>::infinity();
+            }
+          },
+          tree_, q.view);
+    }
+    return py::make_tuple(index, d2);
+  }
+
+  [[nodiscard]] std::size_t indexed_count() const {
+    return std::visit([](const auto& t) { return t.indexed_count(); }, tree_);
+  }
+  [[nodiscard]] const Tree& tree() const noexcept { return tree_; }
+
+ private:
+  static Tree make_tree(const View& v, const hp::KdTreeParams& params) {
+    return std::visit(
+        [&](const auto& cloud) -> Tree {
+          return Tree(std::in_place_type<hp::KdTree<std::decay_t<decltype(cloud)>>>, cloud, params);
+        },
+        v);
+  }
+
+  Points points_;
+  std::unique_ptr<View> view_;  ///< where the tree's cloud lives (the tree keeps its address)
+  Tree tree_;
+};
+
+py::dict rigid_result(const hp::RigidFit& f) {
+  py::dict d;
+  d["T_target_source"] = matrix_of(f.T_target_source);
+  d["scale"] = f.scale;
+  d["rmse"] = f.rmse;
+  d["used_pairs"] = f.used_pairs;
+  d["status"] = std::string(hp::to_string(f.status));
+  return d;
+}
+
+py::dict icp_result(const hp::IcpResult& r) {
+  py::dict d;
+  d["T_target_source"] = matrix_of(r.T_target_source);
+  d["rmse"] = r.rmse;
+  d["fitness"] = r.fitness;
+  d["iterations"] = r.iterations;
+  d["converged"] = r.converged;
+  d["correspondences"] = r.correspondences;
+  d["status"] = std::string(hp::to_string(r.status));
+  return d;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(handpose, m) {
+  m.doc() =
+      "handpose: 3-D hand (and grasped object) pose from depth-camera point clouds. Points are "
+      "NumPy arrays of shape (N, 3), float32 or float64, in metres, read in place where each "
+      "point's coordinates are adjacent; poses are (4, 4) float64 arrays.";
+  m.attr("__version__") = std::to_string(HANDPOSE_VERSION_MAJOR) + "." +
+                          std::to_string(HANDPOSE_VERSION_MINOR) + "." +
+                          std::to_string(HANDPOSE_VERSION_PATCH);
+
+  py::class_<PyKdTree>(m, "KdTree",
+                       "Exact nearest-neighbour search over the finite points of an (N, 3) "
+                       "array. The tree reads the array in place and keeps it alive: do not "
+                       "change it while the tree is used.")
+      .def(py::init<const py::handle&, std::size_t>(), py::arg("points"),
+           py::arg("max_leaf_size") = 10)
+      .def("nearest", &PyKdTree::nearest, py::arg("queries"),
+           py::arg("max_distance") = std::numeric_limits<double>::infinity(),
+           "nearest(queries, max_distance=inf) -> (indices int64 (M,), squared distances "
+           "[m^2] (M,)): per query row the nearest indexed point within max_distance [m], "
+           "-1 and inf where there is none.")
+      .def_property_readonly("indexed_count", &PyKdTree::indexed_count,
+                             "The number of finite points indexed.");
+
+  m.def(
+      "estimate_rigid",
+      [](const py::handle& source, const py::handle& target, bool scaling) {
+        const Points s = points_of(source, "source"), t = points_of(target, "target");
+        const hp::RigidParams params{.scaling = scaling ? hp::Scaling::uniform : hp::Scaling::none};
+        hp::RigidFit fit;
+        {
+          py::gil_scoped_release free;
+          fit = std::visit(
+              [&](const auto& a, const auto& b) { return hp::estimate_rigid(a, b, params); },
+              s.view, t.view);
+        }
+        return rigid_result(fit);
+      },
+      py::arg("source"), py::arg("target"), py::arg("scaling") = false,
+      "estimate_rigid(source, target, scaling=False) -> dict: the least-squares rigid motion "
+      "(with a uniform scale if scaling) taking source[i] to target[i] (Kabsch / Umeyama): "
+      "T_target_source (4, 4), scale, rmse [m], used_pairs, status ('ok', 'too_few_points', "
+      "'degenerate').");
+
+  m.def(
+      "icp",
+      [](const py::handle& model, const py::object& data, const py::object& initial,
+         int max_iterations, double tolerance, double max_correspondence_distance,
+         double trim_fraction, double motion_tolerance, bool acceleration, int num_threads) {
+        hp::IcpParams params;
+        params.max_iterations = max_iterations;
+        params.tolerance = tolerance;
+        params.max_correspondence_distance = max_correspondence_distance;
+        params.trim_fraction = trim_fraction;
+        params.motion_tolerance = motion_tolerance;
+        params.acceleration = acceleration;
+        params.num_threads = num_threads;
+        const Eigen::Isometry3d T0 = pose_of(initial, "initial");
+        const Points mv = points_of(model, "model");
+        std::optional<PyKdTree> own;
+        const PyKdTree* tree = nullptr;
+        if (py::isinstance<PyKdTree>(data)) {
+          tree = &data.cast<const PyKdTree&>();
+        } else {
+          own.emplace(data, 10);
+          tree = &*own;
+        }
+        hp::IcpResult r;
+        {
+          py::gil_scoped_release free;
+          r = std::visit(
+              [&](const auto& mview, const auto& t) { return hp::icp(mview, t, params, T0); },
+              mv.view, tree->tree());
+        }
+        return icp_result(r);
+      },
+      py::arg("model"), py::arg("data"), py::arg("initial") = py::none(),
+      py::arg("max_iterations") = 30, py::arg("tolerance") = 1e-5,
+      py::arg("max_correspondence_distance") = std::numeric_limits<double>::infinity(),
+      py::arg("trim_fraction") = 0.0, py::arg("motion_tolerance") = 1e-5,
+      py::arg("acceleration") = false, py::arg("num_threads") = 1,
+      "icp(model, data, initial=None, max_iterations=30, tolerance=1e-5, "
+      "max_correspondence_distance=inf, trim_fraction=0, motion_tolerance=1e-5, "
+      "acceleration=False, num_threads=1) -> dict: point-to-point ICP of the model (N, 3) onto "
+      "the data ((M, 3) array or a KdTree of it) from the initial (4, 4) pose: "
+      "T_target_source, rmse [m], fitness, iterations, converged, correspondences, status.");
+
+  m.def(
+      "cluster_dbscan",
+      [](const py::handle& points, double eps, std::size_t min_points, int num_threads) {
+        const Points p = points_of(points, "points");
+        const hp::DbscanParams params{
+            .eps = eps, .min_points = min_points, .num_threads = num_threads};
+        hp::Clustering c;
+        {
+          py::gil_scoped_release free;
+          c = std::visit([&](const auto& v) { return hp::cluster_dbscan(v, params); }, p.view);
+        }
+        py::array_t<std::int32_t> labels(static_cast<py::ssize_t>(c.labels.size()));
+        std::copy(c.labels.begin(), c.labels.end(), labels.mutable_data());
+        py::dict d;
+        d["labels"] = labels;
+        d["cluster_count"] = c.cluster_count;
+        d["status"] = std::string(hp::to_string(c.status));
+        return d;
+      },
+      py::arg("points"), py::arg("eps") = 0.02, py::arg("min_points") = 10,
+      py::arg("num_threads") = 1,
+      "cluster_dbscan(points, eps=0.02, min_points=10, num_threads=1) -> dict: DBSCAN of the "
+      "(N, 3) points with radius eps [m]: labels int32 (N,) (-1 noise and non-finite points; "
+      "clusters numbered by size, largest first), cluster_count, status.");
+}
