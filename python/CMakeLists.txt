@@ -23,6 +23,6 @@ if(HANDPOSE_BUILD_TESTS)
   add_test(NAME python_tests
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-  set_tests_properties(python_tests PROPERTIES RUN_SERIAL TRUE
-                       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
+  set_tests_properties(python_tests PROPERTIES RUN_SERIAL TRUE ENVIRONMENT
+                       "PYTHONPATH=${CMAKE_BINARY_DIR}/python;HANDPOSE_REAL_DATA_DIR=${HANDPOSE_REAL_DATA_DIR}")
 endif()

@@ -9,12 +9,15 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <chrono>
+#include <vector>
 #include <stdexcept>
 #include <string>
 #include <variant>
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
 
 #include <handpose/cloud/strided_points.hpp>
 #include <handpose/core/status.hpp>
@@ -22,7 +25,9 @@
 #include <handpose/registration/icp.hpp>
 #include <handpose/registration/rigid.hpp>
 #include <handpose/search/kdtree.hpp>
+#include <handpose/matching.hpp>
 #include <handpose/segmentation/dbscan.hpp>
+#include <handpose/synth/templates.hpp>
 
 namespace py = pybind11;
 namespace hp = handpose;
@@ -52,8 +57,10 @@ Points points_of(const py::handle& obj, const char* name) {
   if (!f32 && !f64)
     throw py::type_error(std::string(name) + ": dtype must be float32 or float64, not " +
                          std::string(py::str(a.dtype())));
+  if (a.ndim() == 3 && a.shape(2) == 3)  // an organised cloud: its pixels in order
+    a = a.attr("reshape")(-1, 3).cast<py::array>();
   if (a.ndim() != 2 || a.shape(1) != 3)
-    throw py::value_error(std::string(name) + ": expected shape (N, 3), got " +
+    throw py::value_error(std::string(name) + ": expected shape (N, 3) or (H, W, 3), got " +
                           std::string(py::str(a.attr("shape"))));
   const py::ssize_t item = a.itemsize();
   const bool in_place =
@@ -149,6 +156,152 @@ class PyKdTree {
   std::unique_ptr<View> view_;  ///< where the tree's cloud lives (the tree keeps its address)
   Tree tree_;
 };
+
+/// The whole pipeline, with the library's templates rendered once (the right hand's and the
+/// mirrored left hand's).
+class PyEstimator {
+ public:
+  PyEstimator(const std::vector<std::string>& gestures, const std::string& mode, int num_threads,
+              std::uint64_t seed, double template_distance, bool planes, bool left_hands) {
+    hp::EstimatorParams ep;
+    ep.clock = [] {
+      return std::chrono::duration<double, std::milli>(
+                 std::chrono::steady_clock::now().time_since_epoch())
+          .count();
+    };
+    ep.matcher.num_threads = num_threads;
+    ep.matcher.seed = seed;
+    ep.matcher.gestures = gestures;
+    if (mode == "gestures")
+      ep.matcher.mode = hp::MatchMode::gestures;
+    else if (mode == "grasping")
+      ep.matcher.mode = hp::MatchMode::grasping;
+    else if (mode == "auto")
+      ep.matcher.mode = hp::MatchMode::automatic;
+    else
+      throw py::value_error("mode: 'gestures', 'grasping' or 'auto', not '" + mode + "'");
+    if (!planes)
+      ep.planes.max_planes = 0;  // nothing planar behind the hand
+    hp::synth::TemplateParams tp;
+    tp.distance = template_distance;
+    // The gestures named; every template (objects, interactions) when grasping.
+    const auto templates = [&](hp::Handedness hand) {
+      tp.handedness = hand;
+      hp::TemplateSet all = hp::synth::make_templates(tp), set;
+      for (const auto& t : all.templates)
+        if (ep.matcher.mode != hp::MatchMode::gestures ||
+            std::find(gestures.begin(), gestures.end(), t.name) != gestures.end())
+          set.add(t);
+      return set;
+    };
+    est_ = std::make_unique<hp::HandPoseEstimator>(templates(hp::Handedness::right), ep);
+    if (left_hands)
+      est_->set_left_templates(templates(hp::Handedness::left));
+  }
+
+  void set_view(double fx, double fy, double cx, double cy, int width, int height) {
+    est_->set_view(hp::FitView{fx, fy, cx, cy, width, height});
+  }
+  void reset() { est_->reset(); }
+
+  py::dict process(const py::handle& cloud, const py::object& stamp) {
+    const Points p = points_of(cloud, "cloud");
+    const std::optional<double> t =
+        stamp.is_none() ? std::nullopt : std::optional(stamp.cast<double>());
+    const hp::FrameResult* r = nullptr;
+    {
+      py::gil_scoped_release free;
+      r = std::visit([&](const auto& v) { return t ? &est_->process(v, *t) : &est_->process(v); },
+                     p.view);
+    }
+    return frame_dict(*r);
+  }
+
+ private:
+  static py::dict frame_dict(const hp::FrameResult& r) {
+    py::dict d;
+    d["frame"] = r.frame;
+    d["state"] = std::string(hp::state_name(r.state));
+    d["cluster_count"] = r.cluster_count;
+    py::dict ms;
+    ms["planes"] = r.timings_ms.planes;
+    ms["clusters"] = r.timings_ms.clusters;
+    ms["matching"] = r.timings_ms.matching;
+    ms["total"] = r.timings_ms.total;
+    d["timings_ms"] = ms;
+    py::list tracks;
+    for (const auto& tr : r.tracks) {
+      py::dict t;
+      t["role"] = tr.role;
+      t["template"] = tr.template_name;
+      t["matched_template"] = tr.matched_template;
+      t["T_camera_model"] = matrix_of(tr.T_camera_model);
+      t["rmse"] = tr.rmse;
+      t["score"] = tr.score;
+      t["fitness"] = tr.fitness;
+      py::list candidates;
+      for (const auto& c : tr.candidates) {
+        py::dict cd;
+        cd["template"] = c.template_name;
+        cd["rmse"] = c.rmse;
+        cd["score"] = c.score;
+        cd["probability"] = c.probability;
+        cd["fitness"] = c.fitness;
+        candidates.append(cd);
+      }
+      t["candidates"] = candidates;
+      if (tr.hand) {
+        py::dict h;
+        h["gesture"] = tr.hand->gesture;
+        h["scale"] = tr.hand->fit.scale;
+        h["handedness"] = std::string(hp::handedness_name(tr.hand->fit.handedness));
+        py::array_t<double> k(
+            {static_cast<py::ssize_t>(tr.hand->fit.keypoints.size()), py::ssize_t{3}});
+        auto km = k.mutable_unchecked<2>();
+        for (std::size_t i = 0; i < tr.hand->fit.keypoints.size(); ++i)
+          for (int c = 0; c < 3; ++c)
+            km(static_cast<py::ssize_t>(i), c) = tr.hand->fit.keypoints[i][c];
+        h["keypoints"] = k;
+        t["hand"] = h;
+      } else {
+        t["hand"] = py::none();
+      }
+      tracks.append(t);
+    }
+    d["tracks"] = tracks;
+    return d;
+  }
+
+  std::unique_ptr<hp::HandPoseEstimator> est_;
+};
+
+/// An organised cloud [m] from a depth image: NaN where there is no depth.
+template <class D>
+py::array_t<float> depth_cloud(
+    const py::array_t<D, py::array::c_style | py::array::forcecast>& depth, double fx, double fy,
+    double cx, double cy, double scale, double max_depth) {
+  const py::ssize_t h = depth.shape(0), w = depth.shape(1);
+  py::array_t<float> out({h, w, py::ssize_t{3}});
+  const D* in = depth.data();
+  float* o = out.mutable_data();
+  {
+    py::gil_scoped_release free;
+    for (py::ssize_t v = 0; v < h; ++v) {
+      for (py::ssize_t u = 0; u < w; ++u) {
+        const double z = static_cast<double>(in[v * w + u]) * scale;
+        float* q = o + 3 * (v * w + u);
+        if (!(z > 0.0) || !(z < max_depth)) {
+          q[0] = q[1] = q[2] = std::numeric_limits<float>::quiet_NaN();
+          continue;
+        }
+        q[0] = static_cast<float>((static_cast<double>(u) - cx) * z / fx);
+        q[1] = static_cast<float>((static_cast<double>(v) - cy) * z / fy);
+        q[2] = static_cast<float>(z);
+      }
+    }
+  }
+  return out;
+}
 
 py::dict rigid_result(const hp::RigidFit& f) {
   py::dict d;
@@ -284,4 +437,64 @@ PYBIND11_MODULE(handpose, m) {
       "cluster_dbscan(points, eps=0.02, min_points=10, num_threads=1) -> dict: DBSCAN of the "
       "(N, 3) points with radius eps [m]: labels int32 (N,) (-1 noise and non-finite points; "
       "clusters numbered by size, largest first), cluster_count, status.");
+
+  py::class_<PyEstimator>(m, "HandPoseEstimator",
+                          "The whole frame: background planes removed, clusters, the "
+                          "templates matched and the hand fitted, frame after frame.")
+      .def(py::init<const std::vector<std::string>&, const std::string&, int, std::uint64_t, double,
+                    bool, bool>(),
+           py::arg("gestures") = std::vector<std::string>{"palm", "gun", "fist"},
+           py::arg("mode") = "gestures", py::arg("num_threads") = 2, py::arg("seed") = 1,
+           py::arg("template_distance") = 1.8, py::arg("planes") = true,
+           py::arg("left_hands") = true,
+           "HandPoseEstimator(gestures=['palm', 'gun', 'fist'], mode='gestures', num_threads=2, "
+           "seed=1, template_distance=1.8, planes=True, left_hands=True): the library's "
+           "templates of the gestures named, rendered at template_distance [m]; mode "
+           "'grasping' or 'auto' takes every template (objects, interaction poses); planes: "
+           "remove planar background; left_hands: also track a left hand (templates rendered "
+           "of one).")
+      .def("set_view", &PyEstimator::set_view, py::arg("fx"), py::arg("fy"), py::arg("cx"),
+           py::arg("cy"), py::arg("width"), py::arg("height"),
+           "set_view(fx, fy, cx, cy, width, height): the camera the next organised clouds come "
+           "from [px], for the fitted hand.")
+      .def("reset", &PyEstimator::reset, "Forgets the tracks; the next frame searches afresh.")
+      .def("process", &PyEstimator::process, py::arg("cloud"), py::arg("stamp") = py::none(),
+           "process(cloud, stamp=None) -> dict: one frame ((N, 3) or organised (H, W, 3) "
+           "points [m], NaN holes) at time stamp [s] (default: 1/30 s after the last): frame, "
+           "state, cluster_count, timings_ms, tracks (role, template, matched_template, "
+           "T_camera_model (4, 4), rmse, score, fitness, candidates, hand: gesture, scale, "
+           "handedness, keypoints (21, 3) or None).");
+
+  m.def(
+      "depth_to_cloud",
+      [](const py::array& depth, double fx, double fy, double cx, double cy, double depth_scale,
+         double max_depth) -> py::array_t<float> {
+        if (depth.ndim() != 2)
+          throw py::value_error("depth: expected shape (H, W), got " +
+                                std::string(py::str(depth.attr("shape"))));
+        const auto positive = [](double x) { return x > 0.0 && std::isfinite(x); };
+        if (!positive(fx) || !positive(fy))
+          throw py::value_error("fx, fy: must be > 0 and finite");
+        if (!std::isfinite(cx) || !std::isfinite(cy))
+          throw py::value_error("cx, cy: must be finite");
+        if (!positive(depth_scale))
+          throw py::value_error("depth_scale: must be > 0 and finite");
+        if (!(max_depth > 0.0))
+          throw py::value_error("max_depth: must be > 0");
+        if (depth.dtype().is(py::dtype::of<std::uint16_t>()))
+          return depth_cloud<std::uint16_t>(depth, fx, fy, cx, cy, depth_scale, max_depth);
+        if (depth.dtype().is(py::dtype::of<float>()))
+          return depth_cloud<float>(depth, fx, fy, cx, cy, depth_scale, max_depth);
+        if (depth.dtype().is(py::dtype::of<double>()))
+          return depth_cloud<double>(depth, fx, fy, cx, cy, depth_scale, max_depth);
+        throw py::type_error("depth: dtype must be uint16, float32 or float64, not " +
+                             std::string(py::str(depth.dtype())));
+      },
+      py::arg("depth"), py::arg("fx"), py::arg("fy"), py::arg("cx"), py::arg("cy"),
+      py::arg("depth_scale") = 0.001,
+      py::arg("max_depth") = std::numeric_limits<double>::infinity(),
+      "depth_to_cloud(depth, fx, fy, cx, cy, depth_scale=0.001, max_depth=inf) -> float32 "
+      "(H, W, 3): the organised cloud [m] of a depth image (H, W) (uint16 or float, metres "
+      "per unit depth_scale) by the pinhole fx, fy, cx, cy [px]; NaN where the depth is 0 or "
+      "at or past max_depth [m].");
 }
