@@ -26,7 +26,9 @@
 #include <handpose/registration/rigid.hpp>
 #include <handpose/search/kdtree.hpp>
 #include <handpose/matching.hpp>
+#include <handpose/cloud/voxel.hpp>
 #include <handpose/segmentation/dbscan.hpp>
+#include <handpose/segmentation/plane_ransac.hpp>
 #include <handpose/synth/templates.hpp>
 
 namespace py = pybind11;
@@ -497,4 +499,57 @@ PYBIND11_MODULE(handpose, m) {
       "(H, W, 3): the organised cloud [m] of a depth image (H, W) (uint16 or float, metres "
       "per unit depth_scale) by the pinhole fx, fy, cx, cy [px]; NaN where the depth is 0 or "
       "at or past max_depth [m].");
+
+  m.def(
+      "fit_plane_ransac",
+      [](const py::handle& points, double distance_threshold, int max_iterations, double confidence,
+         std::uint64_t seed, int num_threads) {
+        const Points p = points_of(points, "points");
+        hp::PlaneRansacParams params;
+        params.distance_threshold = distance_threshold;
+        params.max_iterations = max_iterations;
+        params.confidence = confidence;
+        params.seed = seed;
+        params.num_threads = num_threads;
+        hp::PlaneFit f;
+        {
+          py::gil_scoped_release free;
+          f = std::visit([&](const auto& v) { return hp::fit_plane_ransac(v, params); }, p.view);
+        }
+        py::array_t<double> plane(4);
+        std::copy(f.plane.data(), f.plane.data() + 4, plane.mutable_data());
+        py::array_t<std::int64_t> inliers(static_cast<py::ssize_t>(f.inliers.size()));
+        std::copy(f.inliers.begin(), f.inliers.end(), inliers.mutable_data());
+        py::dict d;
+        d["plane"] = plane;
+        d["inliers"] = inliers;
+        d["iterations"] = f.iterations;
+        d["rms_distance"] = f.rms_distance;
+        d["status"] = std::string(hp::to_string(f.status));
+        return d;
+      },
+      py::arg("points"), py::arg("distance_threshold") = 0.02, py::arg("max_iterations") = 1000,
+      py::arg("confidence") = 0.99, py::arg("seed") = 0, py::arg("num_threads") = 1,
+      "fit_plane_ransac(points, distance_threshold=0.02, max_iterations=1000, confidence=0.99, "
+      "seed=0, num_threads=1) -> dict: the plane with the most points within "
+      "distance_threshold [m]: plane (a, b, c, d), unit normal, a x + b y + c z + d = 0; "
+      "inliers (indices, int64), iterations, rms_distance [m], status.");
+
+  m.def(
+      "voxel_downsample",
+      [](const py::handle& points, double leaf) {
+        const Points p = points_of(points, "points");
+        std::vector<Eigen::Vector3f> out;
+        {
+          py::gil_scoped_release free;
+          out = std::visit([&](const auto& v) { return hp::voxel_downsample(v, leaf); }, p.view);
+        }
+        py::array_t<float> a({static_cast<py::ssize_t>(out.size()), py::ssize_t{3}});
+        for (std::size_t i = 0; i < out.size(); ++i)
+          std::copy(out[i].data(), out[i].data() + 3, a.mutable_data() + 3 * i);
+        return a;
+      },
+      py::arg("points"), py::arg("leaf"),
+      "voxel_downsample(points, leaf) -> float32 (M, 3): the centroid of the finite points in "
+      "each cube of side leaf [m].");
 }

@@ -109,6 +109,27 @@ def test_cluster_dbscan_separates_blobs():
     assert set(labels[:300]) == {0} and set(labels[300:500]) == {1} and labels[500] == -1
 
 
+def test_fit_plane_ransac_finds_the_wall():
+    rng = np.random.default_rng(7)
+    wall = np.column_stack([rng.uniform(-1, 1, 800), rng.uniform(-1, 1, 800), np.full(800, 2.0)])
+    wall[:, 2] += rng.normal(0, 0.002, 800)
+    hand = rng.normal((0, 0, 1.2), 0.03, (200, 3))
+    f = handpose.fit_plane_ransac(np.vstack([wall, hand]), distance_threshold=0.01, seed=3)
+    assert f["status"] == "ok"
+    normal, d = f["plane"][:3], f["plane"][3]
+    assert abs(abs(normal[2]) - 1) < 1e-3 and abs(abs(d) - 2.0) < 1e-2
+    inliers = set(f["inliers"].tolist())
+    assert len(inliers & set(range(800))) >= 790 and not inliers & set(range(800, 1000))
+
+
+def test_voxel_downsample_keeps_a_centroid_per_cube():
+    points = np.array([[0.01, 0.01, 0.01], [0.03, 0.03, 0.03], [0.51, 0.5, 0.5], [np.nan] * 3])
+    out = handpose.voxel_downsample(points, 0.1)
+    assert out.dtype == np.float32 and out.shape == (2, 3)
+    got = out[np.argsort(out[:, 0])]
+    np.testing.assert_allclose(got, [[0.02, 0.02, 0.02], [0.51, 0.5, 0.5]], rtol=1e-6)
+
+
 @pytest.mark.parametrize(
     "call, error, words",
     [
@@ -121,6 +142,8 @@ def test_cluster_dbscan_separates_blobs():
         (lambda: handpose.icp(cloud(5), cloud(5), max_iterations=-1), ValueError, "max_iterations"),
         (lambda: handpose.cluster_dbscan(cloud(5), eps=np.nan), ValueError, "eps"),
         (lambda: handpose.cluster_dbscan(cloud(5), min_points=0), ValueError, "min_points"),
+        (lambda: handpose.fit_plane_ransac(cloud(5), distance_threshold=-1), ValueError, "distance_threshold"),
+        (lambda: handpose.voxel_downsample(cloud(5), 0.0), ValueError, "leaf"),
     ],
 )
 def test_bad_input_names_the_argument(call, error, words):
