@@ -15,10 +15,20 @@ target_link_libraries(handpose_python PRIVATE handpose::handpose)
 target_compile_options(handpose_python PRIVATE ${HANDPOSE_WARNINGS})
 
 if(HANDPOSE_INSTALL)
-  install(TARGETS handpose_python LIBRARY DESTINATION ${Python3_SITEARCH})
+  # Under the install prefix, where Debian's python3 looks (/usr/local/lib/python3.11/...).
+  set(HANDPOSE_PYTHON_INSTALL_DIR
+      "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
+      CACHE STRING "Where cmake --install puts the Python module, under the prefix")
+  install(TARGETS handpose_python LIBRARY DESTINATION ${HANDPOSE_PYTHON_INSTALL_DIR})
 endif()
 
 if(HANDPOSE_BUILD_TESTS)
+  # Installed into a scratch prefix, the module imports from there and works.
+  add_test(NAME python_install
+           COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
+                   -DPYTHON=${Python3_EXECUTABLE} -DCXX=${CMAKE_CXX_COMPILER}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/install.cmake)
   # One ctest entry, run alone: its GIL test times two threads against one.
   add_test(NAME python_tests
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
