@@ -140,6 +140,59 @@ class PyKdTree {
     return py::make_tuple(index, d2);
   }
 
+  /// Per query row the k nearest points, nearest first: (M, k) indices (-1: fewer points)
+  /// and squared distances [m^2] (inf there).
+  py::tuple knn(const py::handle& queries, std::size_t k) const {
+    if (k == 0)
+      throw py::value_error("k: must be >= 1");
+    const Points q = points_of(queries, "queries");
+    const auto n =
+        static_cast<py::ssize_t>(std::visit([](const auto& v) { return v.count; }, q.view));
+    py::array_t<std::int64_t> index({n, static_cast<py::ssize_t>(k)});
+    py::array_t<double> d2({n, static_cast<py::ssize_t>(k)});
+    auto* out_i = index.mutable_data();
+    auto* out_d = d2.mutable_data();
+    {
+      py::gil_scoped_release free;
+      std::vector<hp::Neighbor> found(k);
+      std::visit(
+          [&](const auto& tree, const auto& qv) {
+            using Q = std::decay_t<decltype(qv)>;
+            for (std::size_t i = 0; i < qv.count; ++i) {
+              const std::size_t got = tree.knn(hp::CloudTraits<Q>::point(qv, i), found);
+              for (std::size_t j = 0; j < k; ++j) {
+                out_i[i * k + j] = j < got ? static_cast<std::int64_t>(found[j].index) : -1;
+                out_d[i * k + j] =
+                    j < got ? found[j].squared_distance : std::numeric_limits<double>::infinity();
+              }
+            }
+          },
+          tree_, q.view);
+    }
+    return py::make_tuple(index, d2);
+  }
+
+  /// Every point within `radius` [m] of one query point (3,), nearest first: indices and
+  /// squared distances [m^2].
+  py::tuple radius(const py::handle& query, double radius) const {
+    const auto q = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(query);
+    if (!q || q.ndim() != 1 || q.shape(0) != 3)
+      throw py::value_error("query: expected shape (3,)");
+    const Eigen::Vector3d p(q.at(0), q.at(1), q.at(2));
+    std::vector<hp::Neighbor> found;
+    {
+      py::gil_scoped_release free;
+      std::visit([&](const auto& tree) { tree.radius(p, radius, found); }, tree_);
+    }
+    py::array_t<std::int64_t> index(static_cast<py::ssize_t>(found.size()));
+    py::array_t<double> d2(static_cast<py::ssize_t>(found.size()));
+    for (std::size_t j = 0; j < found.size(); ++j) {
+      index.mutable_at(static_cast<py::ssize_t>(j)) = found[j].index;
+      d2.mutable_at(static_cast<py::ssize_t>(j)) = found[j].squared_distance;
+    }
+    return py::make_tuple(index, d2);
+  }
+
   [[nodiscard]] std::size_t indexed_count() const {
     return std::visit([](const auto& t) { return t.indexed_count(); }, tree_);
   }
@@ -349,6 +402,13 @@ PYBIND11_MODULE(handpose, m) {
            "nearest(queries, max_distance=inf) -> (indices int64 (M,), squared distances "
            "[m^2] (M,)): per query row the nearest indexed point within max_distance [m], "
            "-1 and inf where there is none.")
+      .def("knn", &PyKdTree::knn, py::arg("queries"), py::arg("k"),
+           "knn(queries, k) -> (indices int64 (M, k), squared distances [m^2] (M, k)): per "
+           "query row the k nearest points, nearest first; -1 and inf past the points there "
+           "are.")
+      .def("radius", &PyKdTree::radius, py::arg("query"), py::arg("radius"),
+           "radius(query, radius) -> (indices int64, squared distances [m^2]): every point "
+           "within radius [m] of the query point (3,), nearest first.")
       .def_property_readonly("indexed_count", &PyKdTree::indexed_count,
                              "The number of finite points indexed.");
 

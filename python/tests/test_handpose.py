@@ -42,6 +42,23 @@ def test_kdtree_nearest_is_the_brute_force_answer(dtype):
     np.testing.assert_allclose(d2, want_d2, rtol=1e-12, atol=0)
 
 
+def test_kdtree_knn_and_radius_are_the_brute_force_answer():
+    points, queries = cloud(1500, 8), cloud(40, 9)
+    tree = handpose.KdTree(points)
+    index, d2 = tree.knn(queries, 7)
+    full = ((queries[:, None, :] - points[None, :, :]) ** 2).sum(-1)
+    order = np.lexsort((np.broadcast_to(np.arange(1500), full.shape), full), axis=1)[:, :7]
+    np.testing.assert_array_equal(index, order)
+    np.testing.assert_allclose(d2, np.take_along_axis(full, order, 1), rtol=1e-12, atol=0)
+    few, few_d2 = handpose.KdTree(points[:3]).knn(queries[:1], 5)
+    assert list(few[0, 3:]) == [-1, -1] and list(few_d2[0, 3:]) == [np.inf, np.inf]
+    within, w_d2 = tree.radius(queries[0], 0.05)
+    want = np.flatnonzero(full[0] <= 0.05**2)
+    want = want[np.argsort(full[0, want], kind="stable")]
+    np.testing.assert_array_equal(within, want)
+    assert np.all(np.diff(w_d2) >= 0)
+
+
 def test_kdtree_max_distance_and_holes():
     points = cloud(500)
     points[7] = np.nan  # a depth hole: never indexed, never returned
@@ -137,6 +154,9 @@ def test_voxel_downsample_keeps_a_centroid_per_cube():
         (lambda: handpose.KdTree(np.zeros((5, 3), np.int32)), TypeError, "points: dtype"),
         (lambda: handpose.KdTree([[0, 0, 0]]), TypeError, "points: expected a NumPy array"),
         (lambda: handpose.KdTree(cloud(5)).nearest(np.zeros(3)), ValueError, "queries"),
+        (lambda: handpose.KdTree(cloud(5)).knn(cloud(2), 0), ValueError, "k: must be >= 1"),
+        (lambda: handpose.KdTree(cloud(5)).radius(np.zeros(2), 0.1), ValueError, "query"),
+        (lambda: handpose.KdTree(cloud(5)).radius(np.zeros(3), -1.0), ValueError, "radius"),
         (lambda: handpose.estimate_rigid(cloud(5), cloud(6)), ValueError, "same size"),
         (lambda: handpose.icp(cloud(5), cloud(5), initial=np.eye(3)), ValueError, "initial"),
         (lambda: handpose.icp(cloud(5), cloud(5), max_iterations=-1), ValueError, "max_iterations"),
