@@ -15,6 +15,7 @@ handpose_benchmark(segmentation_bench)
 handpose_benchmark(synth_bench)
 handpose_benchmark(matching_bench)
 handpose_benchmark(fitting_bench)
+handpose_benchmark(python_overhead_ref)  # benchmarks/python_overhead.py times it
 
 # Not a timing: the stochastic ICP success rate against the initial angle.
 add_executable(stochastic_success stochastic_success.cpp)

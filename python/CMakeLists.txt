@@ -29,6 +29,15 @@ if(HANDPOSE_BUILD_TESTS)
                    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
                    -DPYTHON=${Python3_EXECUTABLE} -DCXX=${CMAKE_CXX_COMPILER}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/install.cmake)
+  # The overhead benchmark's smoke run (benchmarks/python_overhead.py; never judged on time).
+  if(TARGET python_overhead_ref)
+    add_test(NAME smoke_python_overhead
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/benchmarks/python_overhead.py
+                     --ref $<TARGET_FILE:python_overhead_ref> --real ${HANDPOSE_REAL_DATA_DIR}
+                     --quick)
+    set_tests_properties(smoke_python_overhead PROPERTIES
+                         ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
+  endif()
   # One ctest entry, run alone: its GIL test times two threads against one.
   add_test(NAME python_tests
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
