@@ -8,11 +8,15 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
 set(PYBIND11_FINDPYTHON ON)
 find_package(pybind11 2.10 CONFIG REQUIRED)
 
-pybind11_add_module(handpose_python MODULE NO_EXTRAS src/module.cpp)
+pybind11_add_module(handpose_python MODULE NO_EXTRAS src/module.cpp src/search.cpp
+                    src/registration.cpp src/segmentation.cpp src/depth.cpp src/templates.cpp
+                    src/estimator.cpp src/synth.cpp)
 set_target_properties(handpose_python PROPERTIES OUTPUT_NAME handpose
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(handpose_python PRIVATE handpose::handpose)
 target_compile_options(handpose_python PRIVATE ${HANDPOSE_WARNINGS})
+# The type stub beside the module, in the build tree and where it is installed.
+configure_file(stubs/handpose.pyi ${CMAKE_BINARY_DIR}/python/handpose.pyi COPYONLY)
 
 if(HANDPOSE_INSTALL)
   # Under the install prefix, where Debian's python3 looks (/usr/local/lib/python3.11/...).
@@ -20,6 +24,7 @@ if(HANDPOSE_INSTALL)
       "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
       CACHE STRING "Where cmake --install puts the Python module, under the prefix")
   install(TARGETS handpose_python LIBRARY DESTINATION ${HANDPOSE_PYTHON_INSTALL_DIR})
+  install(FILES stubs/handpose.pyi DESTINATION ${HANDPOSE_PYTHON_INSTALL_DIR})
 endif()
 
 if(HANDPOSE_BUILD_TESTS)
@@ -38,6 +43,13 @@ if(HANDPOSE_BUILD_TESTS)
     set_tests_properties(smoke_python_overhead PROPERTIES
                          ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
   endif()
+  # The same calls in C++ (tests/test_against_cpp.py compares), beside the module.
+  add_executable(python_reference tests/reference.cpp)
+  set_target_properties(python_reference PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                        ${CMAKE_BINARY_DIR}/python)
+  target_link_libraries(python_reference PRIVATE handpose::handpose)
+  target_compile_options(python_reference PRIVATE ${HANDPOSE_WARNINGS})
+  add_dependencies(handpose_python python_reference)
   # One ctest entry, run alone: its GIL test times two threads against one.
   add_test(NAME python_tests
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider

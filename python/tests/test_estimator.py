@@ -85,22 +85,22 @@ def test_a_real_frame_is_the_cpp_golden_trace(entry, estimator_args):
     cloud = handpose.depth_to_cloud(depth, fx, fy, cx, cy, depth_scale=scale, max_depth=max_depth)
     assert cloud.shape == depth.shape + (3,) and cloud.dtype == np.float32
     r = handpose.HandPoseEstimator(**estimator_args).process(cloud)
-    got = [r["state"], str(len(r["tracks"]))]
+    got = [r.state, str(len(r.tracks))]
     numbers_got, numbers_want = [], []
     tokens = iter(want[3:])
     assert [next(tokens), next(tokens)] == got
-    for t in r["tracks"]:
-        assert [next(tokens), next(tokens)] == [t["role"], t["matched_template"]]
-        numbers_got += list(t["T_camera_model"][:3].ravel()) + [t["rmse"], t["score"]]
+    for t in r.tracks:
+        assert [next(tokens), next(tokens)] == [t.role, t.matched_template]
+        numbers_got += list(t.T_camera_model[:3].ravel()) + [t.rmse, t.score]
         numbers_want += [float(next(tokens)) for _ in range(14)]
-        if t["hand"] is None:
+        if t.hand is None:
             assert next(tokens) == "-"
             continue
-        h = t["hand"]
-        assert [next(tokens), next(tokens), next(tokens)] == [t["template"], h["gesture"], h["handedness"]]
-        numbers_got += [h["scale"]]
+        h = t.hand
+        assert [next(tokens), next(tokens), next(tokens)] == [t.template, h.gesture, h.handedness]
+        numbers_got += [h.scale]
         numbers_want += [float(next(tokens)), float(next(tokens))][:1]  # the energy is not bound
-        numbers_got += list(h["keypoints"][[0, 4, 8]].ravel())
+        numbers_got += list(h.keypoints[[0, 4, 8]].ravel())
         numbers_want += [float(next(tokens)) for _ in range(9)]
     assert next(tokens, None) is None
     np.testing.assert_allclose(numbers_got, numbers_want, rtol=0, atol=1e-12)

@@ -95,11 +95,11 @@ def test_estimate_rigid_recovers_a_known_motion():
     T = pose(rotation([1, 2, 3], 0.7), [0.1, -0.2, 0.3])
     target = source @ T[:3, :3].T + T[:3, 3]
     fit = handpose.estimate_rigid(source, target)
-    assert fit["status"] == "ok"
-    np.testing.assert_allclose(fit["T_target_source"], T, rtol=0, atol=1e-12)
-    assert fit["rmse"] < 1e-12 and fit["used_pairs"] == 400
+    assert fit.status == "ok"
+    np.testing.assert_allclose(fit.T_target_source, T, rtol=0, atol=1e-12)
+    assert fit.rmse < 1e-12 and fit.used_pairs == 400
     scaled = handpose.estimate_rigid(source, 1.5 * target, scaling=True)
-    assert scaled["scale"] == pytest.approx(1.5, abs=1e-12)
+    assert scaled.scale == pytest.approx(1.5, abs=1e-12)
 
 
 def test_icp_converges_to_a_small_motion():
@@ -107,12 +107,12 @@ def test_icp_converges_to_a_small_motion():
     T = pose(rotation([0, 0, 1], 0.05), [0.01, 0.0, -0.005])
     model = (data[::3] - T[:3, 3]) @ T[:3, :3]  # data = T model
     r = handpose.icp(model, data, max_iterations=100, tolerance=1e-12, motion_tolerance=1e-12)
-    assert r["status"] == "ok" and r["converged"]
-    np.testing.assert_allclose(r["T_target_source"], T, atol=1e-7)  # ICP stops on its motion
-    assert r["rmse"] < 1e-7 and r["fitness"] == 1.0
+    assert r.status == "ok" and r.converged
+    np.testing.assert_allclose(r.T_target_source, T, atol=1e-7)  # ICP stops on its motion
+    assert r.rmse < 1e-7 and r.fitness == 1.0
     # The same through a tree built once, and from an initial pose.
     again = handpose.icp(model, handpose.KdTree(data), initial=T, max_iterations=5)
-    np.testing.assert_allclose(again["T_target_source"], T, atol=1e-7)
+    np.testing.assert_allclose(again.T_target_source, T, atol=1e-7)
 
 
 def test_cluster_dbscan_separates_blobs():
@@ -120,9 +120,9 @@ def test_cluster_dbscan_separates_blobs():
     blobs = [rng.normal(c, 0.005, (n, 3)) for c, n in (((0, 0, 1), 300), ((0.3, 0, 1), 200))]
     points = np.vstack(blobs + [[[np.nan, 0, 0]]])
     c = handpose.cluster_dbscan(points, eps=0.02, min_points=5)
-    labels = c["labels"]
+    labels = c.labels
     assert labels.dtype == np.int32 and labels.shape == (501,)
-    assert c["status"] == "ok" and c["cluster_count"] == 2
+    assert c.status == "ok" and c.cluster_count == 2
     assert set(labels[:300]) == {0} and set(labels[300:500]) == {1} and labels[500] == -1
 
 
@@ -132,10 +132,10 @@ def test_fit_plane_ransac_finds_the_wall():
     wall[:, 2] += rng.normal(0, 0.002, 800)
     hand = rng.normal((0, 0, 1.2), 0.03, (200, 3))
     f = handpose.fit_plane_ransac(np.vstack([wall, hand]), distance_threshold=0.01, seed=3)
-    assert f["status"] == "ok"
-    normal, d = f["plane"][:3], f["plane"][3]
+    assert f.status == "ok"
+    normal, d = f.plane[:3], f.plane[3]
     assert abs(abs(normal[2]) - 1) < 1e-3 and abs(abs(d) - 2.0) < 1e-2
-    inliers = set(f["inliers"].tolist())
+    inliers = set(f.inliers.tolist())
     assert len(inliers & set(range(800))) >= 790 and not inliers & set(range(800, 1000))
 
 
@@ -173,9 +173,9 @@ def test_bad_input_names_the_argument(call, error, words):
 
 def test_an_empty_cloud_is_a_status_not_an_error():
     empty = np.zeros((0, 3))
-    assert handpose.cluster_dbscan(empty)["status"] == "too_few_points"
-    assert handpose.estimate_rigid(empty, empty)["status"] == "too_few_points"
-    assert handpose.icp(empty, cloud(10))["status"] == "too_few_points"
+    assert handpose.cluster_dbscan(empty).status == "too_few_points"
+    assert handpose.estimate_rigid(empty, empty).status == "too_few_points"
+    assert handpose.icp(empty, cloud(10)).status == "too_few_points"
     index, d2 = handpose.KdTree(empty).nearest(cloud(2))
     assert list(index) == [-1, -1] and list(d2) == [np.inf, np.inf]
 
