@@ -21,8 +21,8 @@ import numpy as np
 
 import handpose
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python" / "tests"))
-from test_estimator import read_png16  # noqa: E402  (the tests' PNG reader)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python" / "examples"))
+from depth_png import read_depth_mm  # noqa: E402  (the examples' PNG reader)
 
 
 def surface(n, seed):
@@ -75,7 +75,7 @@ def main():
     cpp = {r["run_name"].split("/")[0]: r["real_time"] for r in rows if r.get("aggregate_name", "median") == "median"}
 
     py_icp = per_call(lambda: handpose.icp(model, data, max_iterations=30, tolerance=0.0), repeats, calls)
-    cloud = handpose.depth_to_cloud(read_png16(png), fx, fy, cx, cy, depth_scale=0.001, max_depth=max_depth)
+    cloud = handpose.depth_to_cloud(read_depth_mm(png), fx, fy, cx, cy, depth_scale=0.001, max_depth=max_depth)
     times = []
     for _ in range(repeats):  # as Google Benchmark's repetitions: a fresh estimator each
         est = handpose.HandPoseEstimator(gestures=["palm", "gun", "fist"], num_threads=2, seed=1,

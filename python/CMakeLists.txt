@@ -50,6 +50,14 @@ if(HANDPOSE_BUILD_TESTS)
   target_link_libraries(python_reference PRIVATE handpose::handpose)
   target_compile_options(python_reference PRIVATE ${HANDPOSE_WARNINGS})
   add_dependencies(handpose_python python_reference)
+  # The walkthrough example end to end (its plots only where matplotlib is installed).
+  add_test(NAME python_walkthrough
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/examples/walkthrough.py
+                   --frames 90 --real ${HANDPOSE_REAL_DATA_DIR}
+                   --plots ${CMAKE_CURRENT_BINARY_DIR}/walkthrough_plots)
+  set_tests_properties(python_walkthrough PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python"
+    PASS_REGULAR_EXPRESSION "synthetic 'gestures', 90 frames: [0-9]+ right.*NYU frame 1: [^\n]*hand 'palm'")
   # One ctest entry, run alone: its GIL test times two threads against one.
   add_test(NAME python_tests
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider

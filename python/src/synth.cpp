@@ -128,6 +128,8 @@ void bind_synth(py::module_& m) {
     labels.emplace_back(synth::label_name(static_cast<synth::Label>(l)));
   s.add_object("label_names", py::cast(labels));
   s.def("sequence_names", &synth::sequence_names, "The sequences make_sequence knows.");
+  s.def("gesture_names", &synth::gesture_names,
+        "Every named hand pose (the gesture templates TemplateSet.builtin renders).");
 
   const synth::SequenceParams sd{};
   s.def(

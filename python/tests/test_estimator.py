@@ -5,8 +5,7 @@
 # Python module, given the same depth images through depth_to_cloud, must give the same state,
 # templates and labels, and the same poses, scores and keypoints to 1e-12.
 import os
-import struct
-import zlib
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,46 +14,11 @@ import pytest
 import handpose
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "python" / "examples"))
+from depth_png import read_depth_mm  # noqa: E402  (the examples' PNG reader)
+
 REAL = Path(os.environ.get("HANDPOSE_REAL_DATA_DIR", ROOT.parent / "shared" / "data" / "real"))
 GOLDEN = ROOT / "tests" / "golden" / "golden_real.txt"
-
-
-def read_png16(path):
-    """A 16-bit grey PNG as a (H, W) uint16 array (what the ASL frames are): zlib and the
-    five row filters, so that the test needs nothing past NumPy."""
-    data = Path(path).read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n", path
-    pos, idat, header = 8, b"", None
-    while pos < len(data):
-        n, kind = struct.unpack(">I4s", data[pos : pos + 8])
-        body = data[pos + 8 : pos + 8 + n]
-        if kind == b"IHDR":
-            header = struct.unpack(">IIBBBBB", body)
-        elif kind == b"IDAT":
-            idat += body
-        pos += 12 + n
-    w, h, depth, colour, _, _, interlace = header
-    assert depth == 16 and colour == 0 and interlace == 0, path
-    raw, bpp, stride = zlib.decompress(idat), 2, 2 * w
-    rows, prev = [], bytearray(stride)
-    for y in range(h):
-        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1 : (y + 1) * (stride + 1)])
-        for i in range(stride):
-            a = line[i - bpp] if i >= bpp else 0
-            b, c = prev[i], prev[i - bpp] if i >= bpp else 0
-            if f == 1:
-                line[i] = (line[i] + a) & 255
-            elif f == 2:
-                line[i] = (line[i] + b) & 255
-            elif f == 3:
-                line[i] = (line[i] + (a + b) // 2) & 255
-            elif f == 4:
-                p = a + b - c
-                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
-                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
-        rows.append(bytes(line))
-        prev = line
-    return np.frombuffer(b"".join(rows), dtype=">u2").reshape(h, w).astype(np.uint16)
 
 
 def manifest():
@@ -81,7 +45,7 @@ def estimator_args():
 def test_a_real_frame_is_the_cpp_golden_trace(entry, estimator_args):
     name, scale, (fx, fy, cx, cy), max_depth = entry
     want = golden()["asl_" + name]
-    depth = read_png16(REAL / "asl_kinect_dev" / name)
+    depth = read_depth_mm(REAL / "asl_kinect_dev" / name)
     cloud = handpose.depth_to_cloud(depth, fx, fy, cx, cy, depth_scale=scale, max_depth=max_depth)
     assert cloud.shape == depth.shape + (3,) and cloud.dtype == np.float32
     r = handpose.HandPoseEstimator(**estimator_args).process(cloud)
