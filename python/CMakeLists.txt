@@ -23,17 +23,20 @@ if(HANDPOSE_INSTALL)
   set(HANDPOSE_PYTHON_INSTALL_DIR
       "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
       CACHE STRING "Where cmake --install puts the Python module, under the prefix")
-  install(TARGETS handpose_python LIBRARY DESTINATION ${HANDPOSE_PYTHON_INSTALL_DIR})
-  install(FILES stubs/handpose.pyi DESTINATION ${HANDPOSE_PYTHON_INSTALL_DIR})
+  install(TARGETS handpose_python LIBRARY DESTINATION ${HANDPOSE_PYTHON_INSTALL_DIR}
+          COMPONENT python)
+  install(FILES stubs/handpose.pyi DESTINATION ${HANDPOSE_PYTHON_INSTALL_DIR} COMPONENT python)
 endif()
 
 if(HANDPOSE_BUILD_TESTS)
   # Installed into a scratch prefix, the module imports from there and works.
-  add_test(NAME python_install
-           COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
-                   -DPYTHON=${Python3_EXECUTABLE} -DCXX=${CMAKE_CXX_COMPILER}
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/install.cmake)
+  if(HANDPOSE_INSTALL)
+    add_test(NAME python_install
+             COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
+                     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
+                     -DPYTHON=${Python3_EXECUTABLE}
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/install.cmake)
+  endif()
   # The overhead benchmark's smoke run (benchmarks/python_overhead.py; never judged on time).
   if(TARGET python_overhead_ref)
     add_test(NAME smoke_python_overhead

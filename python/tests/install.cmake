@@ -1,7 +1,7 @@
-# Configures handpose with only the Python module, installs it into a scratch prefix and
-# imports it from there with the interpreter it was built for (`cmake --install`, then
-# `python3 -c "import handpose"` as a user would, the prefix's site-packages on the path).
-# -DSOURCE_DIR=... -DWORK_DIR=... -DPYTHON=/usr/bin/python3 -DCXX=...
+# Installs the module the build tree built into a scratch prefix (`cmake --install BUILD
+# --component python`, as a user's `cmake --install build` does with the rest) and imports it
+# from there with the interpreter it was built for, the prefix's site-packages on the path.
+# -DBUILD_DIR=... -DWORK_DIR=... -DPYTHON=/usr/bin/python3
 file(REMOVE_RECURSE ${WORK_DIR})
 file(MAKE_DIRECTORY ${WORK_DIR})
 set(prefix ${WORK_DIR}/prefix)
@@ -13,11 +13,7 @@ function(run)  # in the scratch folder: Python imports from the current folder f
   endif()
   set(out "${out}" PARENT_SCOPE)
 endfunction()
-run(${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}/build -DCMAKE_CXX_COMPILER=${CXX}
-    -DCMAKE_BUILD_TYPE=Release -DHANDPOSE_BUILD_TESTS=OFF -DHANDPOSE_BUILD_EXAMPLES=OFF
-    -DHANDPOSE_BUILD_PYTHON=ON -DPython3_EXECUTABLE=${PYTHON} -DCMAKE_INSTALL_PREFIX=${prefix})
-run(${CMAKE_COMMAND} --build ${WORK_DIR}/build --target handpose_python --parallel 2)
-run(${CMAKE_COMMAND} --install ${WORK_DIR}/build)
+run(${CMAKE_COMMAND} --install ${BUILD_DIR} --component python --prefix ${prefix})
 file(GLOB_RECURSE modules ${prefix}/lib/python3*/dist-packages/handpose*.so)
 list(LENGTH modules n)
 if(NOT n EQUAL 1)
