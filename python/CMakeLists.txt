@@ -50,7 +50,8 @@ if(HANDPOSE_BUILD_TESTS)
   add_executable(python_reference tests/reference.cpp)
   set_target_properties(python_reference PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                         ${CMAKE_BINARY_DIR}/python)
-  target_link_libraries(python_reference PRIVATE handpose::handpose)
+  target_include_directories(python_reference PRIVATE ${PROJECT_SOURCE_DIR}/examples)
+  target_link_libraries(python_reference PRIVATE handpose::handpose handpose_examples_io)
   target_compile_options(python_reference PRIVATE ${HANDPOSE_WARNINGS})
   add_dependencies(handpose_python python_reference)
   # The walkthrough example end to end (its plots only where matplotlib is installed).

@@ -6,7 +6,12 @@
 // compares the Python module's answer with C++'s on the same data.
 //   python_reference FUNCTION A.bin [B.bin] [name=value ...]
 // A.bin, B.bin: float32 x, y, z per point, little-endian. Output: one line per field,
-// "name value value ...".
+// "name value value ...". And what needs no points:
+//   python_reference template NAME OUT.bin          the built-in template's cloud
+//   python_reference render SEQUENCE OUT seed=S frames=F i=I   frame I: OUT.points, OUT.labels
+//   python_reference depth_to_cloud FRAME.png OUT.bin fx=.. fy=.. cx=.. cy=.. scale=.. max_depth=..
+//                                   [nyu=1]        the examples' reader, the cloud
+// OUT files: float32 (x, y, z per pixel or point) and uint8 labels, little-endian.
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -21,6 +26,10 @@
 #include <handpose/registration.hpp>
 #include <handpose/search.hpp>
 #include <handpose/segmentation.hpp>
+#include <handpose/synth.hpp>
+
+#include "io/depth.hpp"
+#include "io/png.hpp"
 
 namespace {
 
@@ -146,7 +155,48 @@ hp::PlaneRansacParams ransac_params(const Args& a) {
   return p;
 }
 
+void write_bytes(const std::string& path, const void* data, std::size_t size) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+  if (!out)
+    throw std::runtime_error(path + ": cannot write");
+}
+
+/// The functions that make their data: templates, rendered frames, depth images read.
+bool run_made(const std::string& f, int argc, char** argv) {
+  if (argc < 4 || (f != "template" && f != "render" && f != "depth_to_cloud"))
+    return false;
+  const Args args(argc, argv, 4);
+  const std::string out = argv[3];
+  if (f == "template") {
+    const hp::TemplateSet set = hp::synth::make_templates();
+    const hp::Template& t = set.at(argv[2]);
+    write_bytes(out, t.cloud.data(), 12 * t.cloud.size());
+  } else if (f == "render") {
+    hp::synth::SequenceParams p;
+    p.seed = args.size("seed", 0);
+    p.frames = args.integer("frames", 0);
+    const hp::synth::DepthFrame frame =
+        hp::synth::make_sequence(argv[2], p).render(args.size("i", 0));
+    write_bytes(out + ".points", frame.points.data(), 12 * frame.points.size());
+    write_bytes(out + ".labels", frame.labels.data(), frame.labels.size());
+  } else {
+    hp::io::DepthParams p;
+    p.intrinsics = {args.number("fx", 0), args.number("fy", 0), args.number("cx", 0),
+                    args.number("cy", 0)};
+    p.scale = args.number("scale", p.scale);
+    p.max_depth = args.number("max_depth", p.max_depth);
+    if (args.integer("nyu", 0))
+      p.encoding = hp::io::DepthEncoding::nyu;
+    const auto cloud = hp::io::depth_to_cloud(hp::io::read_png(argv[2]), p);
+    write_bytes(out, cloud.points.data(), 12 * cloud.points.size());
+  }
+  return true;
+}
+
 int run(const std::string& f, int argc, char** argv) {
+  if (run_made(f, argc, argv))
+    return 0;
   const Cloud a = read_points(argv[2]);
   const bool pair = f == "estimate_rigid" || f == "icp" || f == "stochastic_icp" || f == "knn";
   const Cloud b = pair ? read_points(argv[3]) : Cloud{};

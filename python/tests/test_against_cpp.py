@@ -4,6 +4,7 @@
 # data is a rendered Kinect v1 frame of the synthetic world: its hand, its wall, all of it.
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -150,3 +151,44 @@ def test_voxel_downsample(scene, tmp_path):
     got = handpose.voxel_downsample(scene, 0.02)
     want = cpp("voxel_downsample", scene, tmp=tmp_path, leaf=0.02)
     np.testing.assert_array_equal(got.ravel().astype(float), want["points"])
+
+
+def made_by_cpp(*args):
+    subprocess.run([reference_program(), *map(str, args)], check=True, capture_output=True)
+
+
+@pytest.mark.parametrize("name", ["palm", "gun", "hand_ball", "bottle"])
+def test_the_builtin_templates_are_the_cpp_ones(name, tmp_path):
+    made_by_cpp("template", name, tmp_path / "t.bin")
+    want = np.fromfile(tmp_path / "t.bin", dtype="<f4").reshape(-1, 3)
+    got = handpose.TemplateSet.builtin()[name].cloud
+    assert len(got) > 500
+    np.testing.assert_array_equal(got, want)
+
+
+def test_a_rendered_frame_is_the_cpp_one(frame, tmp_path):
+    made_by_cpp("render", "gestures", tmp_path / "f", "seed=3", "frames=1", "i=0")
+    points = np.fromfile(tmp_path / "f.points", dtype="<f4").reshape(480, 640, 3)
+    labels = np.fromfile(tmp_path / "f.labels", dtype=np.uint8).reshape(480, 640)
+    np.testing.assert_array_equal(frame.points, points)  # NaN where NaN
+    np.testing.assert_array_equal(frame.labels, labels)
+    assert (labels == handpose.synth.label_names.index("hand")).sum() > 500
+
+
+@pytest.mark.parametrize("real, encoding, k, max_depth", [
+    ("asl_kinect_dev/a_depth_0_0030.png", "u16", (575.8157, 575.8157, 50, 60), 1.5),
+    ("nyu_hand/depth_1_0000001.png", "nyu", (588.036865, 587.075073, 320, 240), 2.0),
+])
+def test_depth_to_cloud_is_the_examples_reader(real, encoding, k, max_depth, tmp_path):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    from depth_png import read_depth_mm
+
+    path = Path(os.environ.get("HANDPOSE_REAL_DATA_DIR", Path(__file__).resolve().parents[3] / "shared" / "data" / "real")) / real
+    fx, fy, cx, cy = k
+    made_by_cpp("depth_to_cloud", path, tmp_path / "c.bin", f"fx={fx}", f"fy={fy}", f"cx={cx}", f"cy={cy}",
+                f"max_depth={max_depth}", f"nyu={int(encoding == 'nyu')}")
+    depth = read_depth_mm(path, encoding)
+    got = handpose.depth_to_cloud(depth, fx, fy, cx, cy, depth_scale=0.001, max_depth=max_depth)
+    want = np.fromfile(tmp_path / "c.bin", dtype="<f4").reshape(got.shape)
+    np.testing.assert_array_equal(got, want)
+    assert np.isfinite(got).all(2).sum() > 1000
