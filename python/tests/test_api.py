@@ -109,6 +109,17 @@ def test_bad_input_names_the_argument(call, error, words):
         call()
 
 
+def test_an_empty_cloud_is_a_status_everywhere():
+    empty, some = np.zeros((0, 3)), blobs()
+    for r in (handpose.kmeans(empty), handpose.euclidean_clusters(empty), handpose.remove_planes(empty),
+              handpose.fit_plane_ransac(empty), handpose.stochastic_icp(empty, some),
+              handpose.stochastic_icp(some, empty)):
+        assert r.status == "too_few_points", r
+    r = handpose.HandPoseEstimator(left_hands=False).process(empty)
+    assert r.state == "empty" and r.tracks == []
+    assert handpose.voxel_downsample(empty, 0.1).shape == (0, 3)
+
+
 def test_a_failed_add_adds_nothing():
     s = handpose.TemplateSet()
     s.add("a", blobs())
