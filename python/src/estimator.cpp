@@ -4,6 +4,7 @@
 // FittedHand, HandFit.
 #include <chrono>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -256,20 +257,27 @@ class PyEstimator {
   }
 
   void set_view(double fx, double fy, double cx, double cy, int width, int height) {
+    const std::lock_guard lock(busy_);
     est_->set_view(FitView{fx, fy, cx, cy, width, height});
   }
-  void reset() { est_->reset(); }
+  void reset() {
+    const std::lock_guard lock(busy_);
+    est_->reset();
+  }
 
   FrameResult process(const py::handle& cloud, const py::object& stamp) {
     const Points p = points_of(cloud, "cloud");
     const std::optional<double> t =
         stamp.is_none() ? std::nullopt : std::optional(stamp.cast<double>());
     py::gil_scoped_release free;
+    const std::lock_guard lock(busy_);
     return visit(p, [&](const auto& v) { return t ? est_->process(v, *t) : est_->process(v); });
   }
 
  private:
   std::unique_ptr<HandPoseEstimator> est_;
+  /// Python threads calling one estimator take turns (the GIL is released in process()).
+  std::mutex busy_;
 };
 
 }  // namespace
@@ -297,7 +305,8 @@ void bind_estimator(py::module_& m) {
            "mirrored templates); templates, left_templates: TemplateSets of your own; label: "
            "what Track.template reports, 'fitted' (the fitted hand's finger states) or "
            "'template' (the paper's); fit: fit the 26-DoF hand. The same seed and input give "
-           "the same result for every num_threads.")
+           "the same result for every num_threads. Python threads sharing one estimator take "
+           "turns; one estimator per thread runs them side by side.")
       .def("set_view", &PyEstimator::set_view, py::arg("fx"), py::arg("fy"), py::arg("cx"),
            py::arg("cy"), py::arg("width"), py::arg("height"),
            "set_view(fx, fy, cx, cy, width, height): the camera the next organised clouds come "

@@ -120,6 +120,30 @@ def test_an_empty_cloud_is_a_status_everywhere():
     assert handpose.voxel_downsample(empty, 0.1).shape == (0, 3)
 
 
+def test_threads_sharing_an_estimator_take_turns():
+    import threading
+
+    cloud = handpose.synth.make_sequence("static", seed=4, frames=1).render(0).points
+    est = handpose.HandPoseEstimator(left_hands=False)
+    frames, errors = [], []
+
+    def run():
+        try:
+            for _ in range(3):
+                r = est.process(cloud)
+                frames.append((r.frame, r.track("hand").template))
+        except Exception as e:  # noqa: BLE001  (reported below)
+            errors.append(e)
+
+    threads = [threading.Thread(target=run) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    assert sorted(f for f, _ in frames) == list(range(6)) and {g for _, g in frames} == {"palm"}
+
+
 def test_a_failed_add_adds_nothing():
     s = handpose.TemplateSet()
     s.add("a", blobs())
