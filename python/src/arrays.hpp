@@ -125,14 +125,18 @@ inline Eigen::Isometry3d pose_of(const py::object& obj, const char* name) {
   return T;
 }
 
+/// `a`, marked read-only: a view of a result must not write into the C++ object holding it.
+inline py::array read_only(py::array a) {
+  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return a;
+}
+
 /// A read-only NumPy view of `values`, which `owner` (the Python object holding them) keeps
 /// alive: results are read without a copy.
 template <class T>
 py::array view_of(const std::vector<T>& values, const py::handle& owner) {
-  py::array a(py::dtype::of<T>(), {static_cast<py::ssize_t>(values.size())}, {}, values.data(),
-              owner);
-  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-  return a;
+  return read_only(py::array(py::dtype::of<T>(), {static_cast<py::ssize_t>(values.size())}, {},
+                             values.data(), owner));
 }
 
 /// A read-only (N, 3) view of 3-vectors held in one block (std::vector or std::array of
@@ -141,10 +145,9 @@ template <class V>
 py::array rows_of(std::span<const V> values, const py::handle& owner) {
   using S = typename V::Scalar;
   static_assert(sizeof(V) == 3 * sizeof(S), "3-vectors without padding");
-  py::array a(py::dtype::of<S>(), {static_cast<py::ssize_t>(values.size()), py::ssize_t{3}}, {},
-              values.empty() ? nullptr : values.front().data(), owner);
-  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-  return a;
+  return read_only(py::array(py::dtype::of<S>(),
+                             {static_cast<py::ssize_t>(values.size()), py::ssize_t{3}}, {},
+                             values.empty() ? nullptr : values.front().data(), owner));
 }
 
 /// A new (N, 3) float32 array of points.

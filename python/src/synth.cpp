@@ -25,9 +25,7 @@ py::array image_of(const void* data, const DepthFrame& f, py::ssize_t channels,
   std::vector<py::ssize_t> shape{f.height, f.width};
   if (channels > 1)
     shape.push_back(channels);
-  py::array a(py::dtype::of<S>(), shape, {}, data, owner);
-  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-  return a;
+  return read_only(py::array(py::dtype::of<S>(), shape, {}, data, owner));
 }
 
 void bind_types(py::module_& s) {
