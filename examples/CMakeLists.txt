@@ -90,7 +90,7 @@ if(HANDPOSE_BUILD_TESTS)
                    --json ${CMAKE_CURRENT_BINARY_DIR}/evaluate_real_asl_dev.json)
   add_test(NAME evaluate_real_asl_dev_pointing
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
-                   --gestures palm,fist,gun,pointing --min-right 63 --require-hand)
+                   --gestures palm,fist,gun,pointing --min-right 64 --require-hand)
   add_test(NAME evaluate_real_asl_dev_smaller_hand
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
                    --scale 0.9 --min-right 46 --require-hand)

@@ -51,12 +51,38 @@ struct FingerStateParams {
   /// the fist's) is extended; above `curled`, curled; between, bent.
   double extended = 0.25;
   double curled = 0.6;
-  /// The thumb is out when its tip lies beyond the palm's radial edge by more than this many
-  /// thumb diameters.
-  double out_diameters = 1.0;
+  /// The thumb is out when its tip is clear of the hand (farther than `clear_radii` thumb radii
+  /// from the palm's and every finger's surface), beyond the palm's radial edge, and not over
+  /// the palm's face: over it is within `over_palm_diameters` thumb diameters of the radial
+  /// edge and as many in front of the palm's face. A tip resting against the side of a curled
+  /// index (a fist's) or held over the palm (a pointing hand's) is across.
+  double clear_radii = 1.0;
+  double over_palm_diameters = 1.0;
   /// The thumb touches a fingertip closer than this many times the two radii's sum.
   double touch_radii = 1.5;
 };
+
+namespace detail {
+
+/// The distance from `p` to the nearest point of the palm (its box) or of a finger (the
+/// axes of its three bones, less the finger's radius) [m]; `j` in the right hand's frame.
+[[nodiscard]] inline double gap_to_hand(const HandModel& model, const HandJoints& j,
+                                        const Eigen::Vector3d& p) {
+  const HandDimensions& d = model.dimensions();
+  const Eigen::Vector3d half =
+      Eigen::Vector3d(d.palm_width, d.palm_length, d.palm_thickness) * (d.scale / 2);
+  double gap = (p - p.cwiseMax(-half).cwiseMin(half)).norm();
+  for (std::size_t f = 0; f < 4; ++f) {
+    for (std::size_t b = 0; b < 3; ++b) {
+      const Eigen::Vector3d a = j.fingers[f][b], ab = j.fingers[f][b + 1] - a;
+      const double t = std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-18), 0.0, 1.0);
+      gap = std::min(gap, (a + t * ab - p).norm() - d.finger_radius[f] * d.scale);
+    }
+  }
+  return gap;
+}
+
+}  // namespace detail
 
 /// The finger and thumb states of `pose` on `model` (its dimensions, either hand).
 [[nodiscard]] inline FingerStates finger_states(const HandModel& model, const HandPose& pose,
@@ -90,10 +116,15 @@ struct FingerStateParams {
       s.touched = f;
     }
   }
+  const double thumb_r = d.thumb_radius * d.scale;
   const double edge = d.palm_width * d.scale / 2;
+  const double margin = p.over_palm_diameters * 2.0 * thumb_r;
+  const bool over_palm =
+      tip.x() < edge + margin && tip.z() > d.palm_thickness * d.scale / 2 + margin;
+  const bool clear = detail::gap_to_hand(model, j, tip) > (p.clear_radii + 1.0) * thumb_r;
   if (s.touched >= 0)
     s.thumb = ThumbState::touching;
-  else if (tip.x() > edge + p.out_diameters * 2.0 * d.thumb_radius * d.scale)
+  else if (clear && tip.x() > edge && !over_palm)
     s.thumb = ThumbState::out;
   else
     s.thumb = ThumbState::across;
