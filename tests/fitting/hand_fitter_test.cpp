@@ -249,6 +249,28 @@ TEST_CASE("HandFitter: deterministic, within the limits, statuses and bad parame
   bad([](auto& p) { p.screen_keep = p.search_keep - 1; }, "screen_keep");
 }
 
+TEST_CASE("Finger states: the thumb is out only clear of the palm and the fingers", "[fitting]") {
+  const HandModel model;
+  const auto& d = model.dimensions();
+  const auto j = model.joints(HandPose{});  // the flat hand, fingers along +y
+  // 10 mm over the palm's face: the palm is nearest.
+  CHECK(handpose::detail::gap_to_hand(model, j, Eigen::Vector3d(0.0, 0.0, 0.015 + 0.010)) ==
+        Approx(0.010).margin(1e-9));
+  // 5 mm beside the index's proximal bone, on the thumb's side: the finger's surface is nearest.
+  const Eigen::Vector3d mid = 0.5 * (j.fingers[0][0] + j.fingers[0][1]);
+  const Eigen::Vector3d along = (j.fingers[0][1] - j.fingers[0][0]).normalized();
+  const Eigen::Vector3d side = along.cross(Eigen::Vector3d::UnitZ()).normalized();
+  const Eigen::Vector3d beside = mid + side * (d.finger_radius[0] + 0.005);
+  CHECK(beside.x() > mid.x());
+  CHECK(handpose::detail::gap_to_hand(model, j, beside) == Approx(0.005).margin(1e-9));
+  // The gun's thumb is out; asked to clear the hand by more than it does, it is across.
+  const HandPose gun = HandPose::named("gun");
+  CHECK(handpose::finger_states(model, gun).thumb == handpose::ThumbState::out);
+  handpose::FingerStateParams far;
+  far.clear_radii = 20.0;
+  CHECK(handpose::finger_states(model, gun, far).thumb == handpose::ThumbState::across);
+}
+
 TEST_CASE("Gestures from finger states: every named gesture reads as itself", "[fitting]") {
   for (const Handedness hand : {Handedness::right, Handedness::left}) {
     const HandModel model({}, handpose::JointLimits::standard(), hand);
