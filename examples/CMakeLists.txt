@@ -97,6 +97,12 @@ if(HANDPOSE_BUILD_TESTS)
   add_test(NAME evaluate_real_asl_dev_larger_hand
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
                    --scale 1.1 --min-right 46 --require-hand)
+  # How steady the figure is: the set at depth scales 1-2% off (the mean of 61.5 on 2026-12-24;
+  # benchmarks/README.md, "How steady the ASL figure is").
+  add_test(NAME evaluate_real_asl_dev_band
+           COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
+                   --gestures palm,fist,gun,pointing --scale 0.98,0.99,1.01,1.02 --min-right 59
+                   --require-hand)
   add_test(NAME evaluate_real_asl_dev_templates
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
                    --by template --min-right 34)

@@ -61,6 +61,10 @@ set(manifest ${DATA}/asl_kinect_dev/manifest.tsv)
 expect_exit(2 "--seed needs a whole number, not '1.5'" TRUE ${EVALUATE_REAL} ${manifest} --seed 1.5)
 expect_exit(2 "--scale must lie within 0.5 and 2, not 'nan'" TRUE
             ${EVALUATE_REAL} ${manifest} --scale nan)
+expect_exit(2 "--scale needs a number, not 'abc'" TRUE ${EVALUATE_REAL} ${manifest} --scale 0.9,abc)
+expect_exit(2 "--scale needs a number, not ''" TRUE ${EVALUATE_REAL} ${manifest} --scale 0.9,)
+expect_exit(2 "--scale must lie within 0.5 and 2, not '3'" TRUE
+            ${EVALUATE_REAL} ${manifest} --scale 1,3)
 expect_exit(2 "--threads must lie within 0-256, not '-1'" TRUE
             ${EVALUATE_REAL} ${manifest} --threads -1)
 expect_exit(2 "--population must lie within 1-1000, not '0'" FALSE ${EVALUATE} --population 0)

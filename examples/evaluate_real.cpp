@@ -5,8 +5,9 @@
 // ../shared/data/real/asl_kinect_dev/manifest.tsv) through a fresh HandPoseEstimator, as
 // track_kinect runs one depth image, and prints a confusion table per label and overall.
 //
-//   evaluate_real MANIFEST.tsv [--gestures palm,gun,fist] [--scale S] [--seed N] [--threads N]
-//                 [--json FILE] [--min-right N] [--by fit|template] [--hands right|left|both]
+//   evaluate_real MANIFEST.tsv [--gestures palm,gun,fist] [--scale S[,S...]] [--seed N]
+//                 [--threads N] [--json FILE] [--min-right N] [--by fit|template] [--hands
+//                 right|left|both]
 //                 [--require-hand] [--log]
 //
 // The gesture is the hand track's label: the fitted hand's (--by fit, the default; the
@@ -16,9 +17,11 @@
 // gesture is its label; `pointing` also counts as right as `gun` when `pointing` is not among
 // the gestures (the paper's set has no pointing). Frames
 // labelled `other` are not scored: the table says what came back for them. --scale S multiplies
-// the depth scale and the max depth (a hand S times as large, as far away). --min-right N exits
-// with 1 when fewer than N frames are right; --require-hand, when a frame (of any label: every
-// frame holds a hand) reports no hand track.
+// the depth scale and the max depth (a hand S times as large, as far away); several scales run
+// the set at each (a band: how steady the figure is), the table sums them and a line gives each
+// scale's count and their mean. --min-right N exits with 1 when fewer than N frames are right
+// (with several scales, on average); --require-hand, when a frame (of any label: every frame
+// holds a hand) reports no hand track.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -46,7 +49,7 @@ namespace ex = handpose::examples;
 struct Options {
   std::string manifest;
   std::vector<std::string> gestures{"palm", "gun", "fist"};
-  double scale = 1.0;
+  std::vector<double> scales{1.0};  ///< the set runs at each
   std::uint64_t seed = 1;
   int threads = 2;
   std::string json;
@@ -77,7 +80,16 @@ Options parse(int argc, char** argv) try {
       for (std::string g; std::getline(ss, g, ',');)
         o.gestures.push_back(g);
     } else if (a == "--scale") {
-      o.scale = ex::parse_number(a, value(), 0.5, 2.0);
+      o.scales.clear();
+      const std::string list = value();
+      std::size_t from = 0;
+      while (true) {  // "0.9,1.1": each item a number, an empty one refused
+        const std::size_t comma = list.find(',', from);
+        o.scales.push_back(ex::parse_number(a, list.substr(from, comma - from), 0.5, 2.0));
+        if (comma == std::string::npos)
+          break;
+        from = comma + 1;
+      }
     } else if (a == "--seed") {
       o.seed = ex::parse_integer(a, value(), std::uint64_t{0}, ~std::uint64_t{0});
     } else if (a == "--threads") {
@@ -101,7 +113,7 @@ Options parse(int argc, char** argv) try {
       o.by_template = by == "template";
     } else if (a == "--help" || a == "-h") {
       std::printf(
-          "usage: evaluate_real MANIFEST.tsv [--gestures a,b,...] [--scale S] [--seed N]"
+          "usage: evaluate_real MANIFEST.tsv [--gestures a,b,...] [--scale S[,S...]] [--seed N]"
           " [--threads N] [--json FILE] [--min-right N] [--require-hand] [--by fit|template]"
           " [--hands right|left|both] [--log]\n");
       std::exit(0);
@@ -123,6 +135,7 @@ Options parse(int argc, char** argv) try {
 /// One frame's outcome.
 struct Outcome {
   std::string name, label, predicted, state, template_name, fingers, handedness;
+  double at_scale = 1.0;  ///< the --scale it ran at
   double scale = std::nan(""), fit_rms_mm = std::nan("");
   double rmse_mm = std::nan(""), score_mm = std::nan("");
   bool scored = false, right = false;
@@ -159,6 +172,45 @@ std::string describe(const handpose::FingerStates& s) {
   return out + "/" + handpose::thumb_state_name(s.thumb);
 }
 
+/// One frame through a fresh estimator, its depth scale and max depth times `at_scale`.
+Outcome run_frame(const ex::ManifestEntry& f, double at_scale, const handpose::TemplateSet& set,
+                  const handpose::TemplateSet& left_set, handpose::EstimatorParams ep) {
+  handpose::io::DepthParams dp = f.depth;
+  dp.scale *= at_scale;
+  dp.max_depth *= at_scale;
+  Outcome out;
+  out.name = f.name;
+  out.label = f.label;
+  out.at_scale = at_scale;
+  try {
+    const auto image = handpose::io::read_png(f.path);
+    const auto cloud = handpose::io::depth_to_cloud(image, dp, f.path);
+    ep.matcher.fit.view = handpose::FitView{dp.intrinsics.fx, dp.intrinsics.fy, dp.intrinsics.cx,
+                                            dp.intrinsics.cy, image.width,      image.height};
+    handpose::HandPoseEstimator est(set, ep);
+    est.set_left_templates(left_set);
+    const handpose::FrameResult& r = est.process(cloud.points);
+    out.state = handpose::state_name(r.state);
+    const handpose::Track* hand = r.track("hand");
+    out.predicted = hand != nullptr ? hand->template_name : "none";
+    if (hand != nullptr) {
+      out.template_name = hand->matched_template;
+      out.rmse_mm = hand->rmse * 1e3;
+      out.score_mm = hand->score * 1e3;
+      if (hand->hand) {
+        const handpose::HandFit& fit = hand->hand->fit;
+        out.handedness = handpose::handedness_name(fit.handedness);
+        out.fingers = describe(hand->hand->fingers);
+        out.scale = fit.scale;
+        out.fit_rms_mm = fit.residuals.data_rms * 1e3;
+      }
+    }
+  } catch (const std::exception& e) {
+    fail(e.what(), 1);
+  }
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -181,70 +233,47 @@ int main(int argc, char** argv) {
   std::vector<Outcome> outcomes;
   std::map<std::string, LabelRow> rows;
   int scored = 0, right = 0;
+  std::vector<int> right_per_scale;
   ep.matcher.fit.label =
       o.by_template ? handpose::LabelSource::template_ : handpose::LabelSource::fitted;
   ep.matcher.fit.hands = o.hands == "right"  ? handpose::FitHands::right
                          : o.hands == "left" ? handpose::FitHands::left
                                              : handpose::FitHands::both;
-  for (const auto& f : frames) {
-    handpose::io::DepthParams dp = f.depth;
-    dp.scale *= o.scale;
-    dp.max_depth *= o.scale;
-    Outcome out;
-    out.name = f.name;
-    out.label = f.label;
-    try {
-      const auto image = handpose::io::read_png(f.path);
-      const auto cloud = handpose::io::depth_to_cloud(image, dp, f.path);
-      ep.matcher.fit.view = handpose::FitView{dp.intrinsics.fx, dp.intrinsics.fy, dp.intrinsics.cx,
-                                              dp.intrinsics.cy, image.width,      image.height};
-      handpose::HandPoseEstimator est(set, ep);
-      est.set_left_templates(left_set);
-      const handpose::FrameResult& r = est.process(cloud.points);
-      out.state = handpose::state_name(r.state);
-      const handpose::Track* hand = r.track("hand");
-      out.predicted = hand != nullptr ? hand->template_name : "none";
-      if (hand != nullptr) {
-        out.template_name = hand->matched_template;
-        out.rmse_mm = hand->rmse * 1e3;
-        out.score_mm = hand->score * 1e3;
-        if (hand->hand) {
-          const handpose::HandFit& fit = hand->hand->fit;
-          out.handedness = handpose::handedness_name(fit.handedness);
-          out.fingers = describe(hand->hand->fingers);
-          out.scale = fit.scale;
-          out.fit_rms_mm = fit.residuals.data_rms * 1e3;
-        }
+  for (const double at_scale : o.scales) {
+    right_per_scale.push_back(0);
+    for (const auto& f : frames) {
+      Outcome out = run_frame(f, at_scale, set, left_set, ep);
+      out.scored = f.label != "other";
+      out.right = out.predicted == f.label ||
+                  (f.label == "pointing" && !has_pointing && out.predicted == "gun");
+      LabelRow& row = rows[f.label];
+      ++row.frames;
+      ++row.predicted[out.predicted];
+      if (out.scored) {
+        ++scored;
+        row.right += out.right ? 1 : 0;
+        right += out.right ? 1 : 0;
+        right_per_scale.back() += out.right ? 1 : 0;
       }
-    } catch (const std::exception& e) {
-      fail(e.what(), 1);
+      if (o.log) {
+        std::fprintf(
+            stderr,
+            "%s %s -> %s (%s; template %s, score %.1f mm; fit %s %s, scale %.2f, %.1f mm)\n",
+            f.name.c_str(), f.label.c_str(), out.predicted.c_str(), out.state.c_str(),
+            out.template_name.c_str(), out.score_mm, out.handedness.c_str(), out.fingers.c_str(),
+            out.scale, out.fit_rms_mm);
+      }
+      outcomes.push_back(out);
     }
-    out.scored = f.label != "other";
-    out.right = out.predicted == f.label ||
-                (f.label == "pointing" && !has_pointing && out.predicted == "gun");
-    LabelRow& row = rows[f.label];
-    ++row.frames;
-    ++row.predicted[out.predicted];
-    if (out.scored) {
-      ++scored;
-      row.right += out.right ? 1 : 0;
-      right += out.right ? 1 : 0;
-    }
-    if (o.log) {
-      std::fprintf(stderr,
-                   "%s %s -> %s (%s; template %s, score %.1f mm; fit %s %s, scale %.2f, %.1f mm)\n",
-                   f.name.c_str(), f.label.c_str(), out.predicted.c_str(), out.state.c_str(),
-                   out.template_name.c_str(), out.score_mm, out.handedness.c_str(),
-                   out.fingers.c_str(), out.scale, out.fit_rms_mm);
-    }
-    outcomes.push_back(out);
   }
 
   std::printf("%s: %zu frames, gestures", o.manifest.c_str(), frames.size());
   for (const auto& g : o.gestures)
     std::printf(" %s", g.c_str());
-  std::printf(", scale %.3g\n\n%-10s %6s %6s  what came back\n", o.scale, "label", "frames",
-              "right");
+  std::printf(o.scales.size() > 1 ? ", scales" : ", scale");
+  for (const double sc : o.scales)
+    std::printf(" %.3g", sc);
+  std::printf("\n\n%-10s %6s %6s  what came back\n", "label", "frames", "right");
   for (const auto& [label, row] : rows) {
     std::printf("%-10s %6d ", label.c_str(), row.frames);
     if (label == "other")
@@ -257,11 +286,28 @@ int main(int argc, char** argv) {
   }
   const double share = scored > 0 ? 100.0 * right / scored : 0.0;
   std::printf("%-10s %6d %6d  (%.1f%%)\n", "all", scored, right, share);
+  const double mean_right = static_cast<double>(right) / static_cast<double>(o.scales.size());
+  if (o.scales.size() > 1) {
+    std::printf("\nright per scale:");
+    for (std::size_t k = 0; k < o.scales.size(); ++k)
+      std::printf(" %.3g %d%s", o.scales[k], right_per_scale[k],
+                  k + 1 < o.scales.size() ? "," : "");
+    std::printf("; mean %.1f of %zu\n", mean_right,
+                static_cast<std::size_t>(scored) / o.scales.size());
+  }
 
   if (!o.json.empty()) {
     std::ofstream js(o.json);
-    js << "{\"manifest\": \"" << json_escape(o.manifest) << "\", \"scale\": " << o.scale
-       << ", \"seed\": " << o.seed << ", \"gestures\": [";
+    js << "{\"manifest\": \"" << json_escape(o.manifest) << "\", ";
+    if (o.scales.size() == 1)
+      js << "\"scale\": " << o.scales.front() << ", ";
+    js << "\"scales\": [";
+    for (std::size_t k = 0; k < o.scales.size(); ++k)
+      js << (k ? ", " : "") << o.scales[k];
+    js << "], \"right_per_scale\": [";
+    for (std::size_t k = 0; k < right_per_scale.size(); ++k)
+      js << (k ? ", " : "") << right_per_scale[k];
+    js << "], \"seed\": " << o.seed << ", \"gestures\": [";
     for (std::size_t i = 0; i < o.gestures.size(); ++i)
       js << (i ? ", " : "") << '"' << json_escape(o.gestures[i]) << '"';
     js << "], \"scored\": " << scored << ", \"right\": " << right << ", \"labels\": {";
@@ -281,8 +327,9 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < outcomes.size(); ++i) {
       const Outcome& u = outcomes[i];
       js << (i ? ",\n  " : "\n  ") << "{\"path\": \"" << json_escape(u.name) << "\", \"label\": \""
-         << json_escape(u.label) << "\", \"predicted\": \"" << json_escape(u.predicted)
-         << "\", \"state\": \"" << u.state << "\", \"rmse_mm\": " << json_number(u.rmse_mm)
+         << json_escape(u.label) << "\", \"at_scale\": " << u.at_scale << ", \"predicted\": \""
+         << json_escape(u.predicted) << "\", \"state\": \"" << u.state
+         << "\", \"rmse_mm\": " << json_number(u.rmse_mm)
          << ", \"score_mm\": " << json_number(u.score_mm) << ", \"template\": \""
          << json_escape(u.template_name) << "\", \"handedness\": \"" << u.handedness
          << "\", \"fingers\": \"" << u.fingers << "\", \"scale\": " << json_number(u.scale)
@@ -299,9 +346,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "evaluate_real: %ld frames report no hand\n", static_cast<long>(handless));
     return 1;
   }
-  if (o.min_right >= 0 && right < o.min_right) {
-    std::fprintf(stderr, "evaluate_real: %d frames right, fewer than the floor of %ld\n", right,
-                 o.min_right);
+  if (o.min_right >= 0 && mean_right < static_cast<double>(o.min_right)) {
+    std::fprintf(stderr, "evaluate_real: %.1f frames right, fewer than the floor of %ld\n",
+                 mean_right, o.min_right);
     return 1;
   }
   return 0;
