@@ -6,9 +6,8 @@
 // track_kinect runs one depth image, and prints a confusion table per label and overall.
 //
 //   evaluate_real MANIFEST.tsv [--gestures palm,gun,fist] [--scale S[,S...]] [--seed N]
-//                 [--threads N] [--json FILE] [--min-right N] [--by fit|template] [--hands
-//                 right|left|both]
-//                 [--require-hand] [--log]
+//                 [--threads N] [--json FILE] [--min-right N] [--by fit|template]
+//                 [--hands right|left|both] [--require-hand] [--log]
 //
 // The gesture is the hand track's label: the fitted hand's (--by fit, the default; the
 // estimator fits each hand of --hands and keeps the one that explains the points better), whose
@@ -29,6 +28,7 @@
 #include <exception>
 #include <fstream>
 #include <map>
+#include <numeric>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -232,7 +232,7 @@ int main(int argc, char** argv) {
   ep.matcher.gestures = o.gestures;
   std::vector<Outcome> outcomes;
   std::map<std::string, LabelRow> rows;
-  int scored = 0, right = 0;
+  int scored = 0;
   std::vector<int> right_per_scale;
   ep.matcher.fit.label =
       o.by_template ? handpose::LabelSource::template_ : handpose::LabelSource::fitted;
@@ -252,16 +252,15 @@ int main(int argc, char** argv) {
       if (out.scored) {
         ++scored;
         row.right += out.right ? 1 : 0;
-        right += out.right ? 1 : 0;
         right_per_scale.back() += out.right ? 1 : 0;
       }
       if (o.log) {
-        std::fprintf(
-            stderr,
-            "%s %s -> %s (%s; template %s, score %.1f mm; fit %s %s, scale %.2f, %.1f mm)\n",
-            f.name.c_str(), f.label.c_str(), out.predicted.c_str(), out.state.c_str(),
-            out.template_name.c_str(), out.score_mm, out.handedness.c_str(), out.fingers.c_str(),
-            out.scale, out.fit_rms_mm);
+        std::fprintf(stderr,
+                     "%s at %.3g %s -> %s (%s; template %s, score %.1f mm; fit %s %s, scale %.2f, "
+                     "%.1f mm)\n",
+                     f.name.c_str(), at_scale, f.label.c_str(), out.predicted.c_str(),
+                     out.state.c_str(), out.template_name.c_str(), out.score_mm,
+                     out.handedness.c_str(), out.fingers.c_str(), out.scale, out.fit_rms_mm);
       }
       outcomes.push_back(out);
     }
@@ -284,6 +283,7 @@ int main(int argc, char** argv) {
       std::printf(" %s %d", p.c_str(), n);
     std::printf("\n");
   }
+  const int right = std::accumulate(right_per_scale.begin(), right_per_scale.end(), 0);
   const double share = scored > 0 ? 100.0 * right / scored : 0.0;
   std::printf("%-10s %6d %6d  (%.1f%%)\n", "all", scored, right, share);
   const double mean_right = static_cast<double>(right) / static_cast<double>(o.scales.size());
