@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -247,6 +248,39 @@ TEST_CASE("HandFitter: deterministic, within the limits, statuses and bad parame
   bad([](auto& p) { p.search_keep = 0; }, "search_keep");
   bad([](auto& p) { p.screen_iterations = -1; }, "screen_iterations");
   bad([](auto& p) { p.screen_keep = p.search_keep - 1; }, "screen_keep");
+  bad([](auto& p) { p.start_turn = -0.1; }, "start_turn");
+  bad([](auto& p) { p.start_turn = std::nan(""); }, "start_turn");
+  bad([](auto& p) { p.start_turn = std::numbers::pi / 2; }, "start_turn");
+}
+
+TEST_CASE("The search's starts lie along the cluster's long axis and along it turned",
+          "[fitting]") {
+  // A thin bar of points 12 cm long along x, 0.8 m in front of the camera.
+  std::vector<Eigen::Vector3d> bar;
+  for (int i = 0; i <= 60; ++i)
+    for (int k = 0; k < 3; ++k)
+      bar.emplace_back(-0.06 + 0.002 * i, 0.004 * (k - 1), 0.8);
+  const HandModel model;
+  const std::vector<HandPose> poses{HandPose::named("palm"), HandPose::named("fist")};
+  std::vector<handpose::HandFitStart> along, turned;
+  handpose::search_starts(bar, model, poses, along);
+  const double turn = 30.0 * std::numbers::pi / 180.0;
+  handpose::search_starts(bar, model, poses, turned, std::nullopt, turn);
+  // One axis, two ends, two facings, two poses; the turns add two axes.
+  REQUIRE(along.size() == 8);
+  REQUIRE(turned.size() == 3 * along.size());
+  const Eigen::Vector3d sight = Eigen::Vector3d::UnitZ();
+  int off_axis = 0;
+  for (const auto& s : turned) {
+    const Eigen::Vector3d y = s.T_camera_hand.linear().col(1);  // towards the fingertips
+    const double angle = std::acos(std::min(1.0, std::abs(y.x())));
+    CHECK(std::abs(y.dot(sight)) < 1e-9);  // turned about the line of sight only
+    CHECK((angle < 1e-6 || std::abs(angle - turn) < 1e-6));
+    off_axis += angle > 1e-6 ? 1 : 0;
+    CHECK((s.T_camera_hand.linear().transpose() * s.T_camera_hand.linear())
+              .isIdentity(1e-12));
+  }
+  CHECK(off_axis == 2 * static_cast<int>(along.size()));
 }
 
 TEST_CASE("Finger states: the thumb is out only clear of the palm and the fingers", "[fitting]") {

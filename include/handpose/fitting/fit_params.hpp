@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -73,6 +74,10 @@ struct HandFitParams {
   int screen_iterations = 1;
   std::size_t screen_keep = 24;
   std::size_t search_keep = 4;
+  /// [rad] the search also places its starts along each long axis turned by +- this about the
+  /// line of sight (0: only along the axes): a hand's own axis lies off its cluster's where a
+  /// thumb or a finger sticks out sideways (an L, a thumbs-up) or the wrist bends.
+  double start_turn = 30.0 * std::numbers::pi / 180.0;
 
   void validate() const {
     const auto bad = [](const char* field, const char* why) {
@@ -102,6 +107,8 @@ struct HandFitParams {
       bad("search_iterations and search_keep", "must be >= 1");
     if (screen_iterations < 0 || screen_keep < search_keep)
       bad("screen_iterations and screen_keep", "must be >= 0 and >= search_keep");
+    if (!(start_turn >= 0.0 && start_turn < std::numbers::pi / 2))
+      bad("start_turn", "must be >= 0 and below pi/2");
     if (min_points < 8)
       bad("min_points", "must be >= 8");
   }

@@ -97,16 +97,17 @@ class HandFitter {
     return best;
   }
   /// Searches for the hand in the points from nothing but their shape: every pose of `poses`
-  /// placed by search_starts() (and the `extra` starts, a template's rigid pose for example)
-  /// is fitted rigidly (pose, translation, scale) for screen_iterations, the best screen_keep
-  /// on to search_iterations; the best search_keep of those are then fitted whole for
-  /// `iterations`; the lowest energy is kept.
+  /// placed by search_starts() (along the cluster's long axes and along each turned by
+  /// start_turn), and the `extra` starts (a template's rigid pose for example), is fitted
+  /// rigidly (pose, translation, scale) for screen_iterations, the best screen_keep on to
+  /// search_iterations; the best search_keep of those are then fitted whole for `iterations`;
+  /// the lowest energy is kept.
   template <point_cloud Cloud>
   [[nodiscard]] HandFit search(const Cloud& cloud, std::span<const std::uint32_t> indices,
                                std::span<const HandPose> poses,
                                std::span<const HandFitStart> extra = {}) {
     e_.gather(cloud, indices);
-    search_starts(e_.data(), e_.model(), poses, starts_, e_.arm_exit());
+    search_starts(e_.data(), e_.model(), poses, starts_, e_.arm_exit(), params().start_turn);
     starts_.insert(starts_.end(), extra.begin(), extra.end());
     coarse_.clear();
     // A screen only where it has starts to drop.

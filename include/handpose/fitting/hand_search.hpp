@@ -60,6 +60,16 @@ inline void long_axes(std::span<const Eigen::Vector3d> data, const Eigen::Vector
     axes.push_back(eig.eigenvectors().col(1));
 }
 
+/// Appends each of `axes` turned by -turn and +turn [rad] about `sight` (a unit vector).
+inline void turned_axes(const Eigen::Vector3d& sight, double turn,
+                        std::vector<Eigen::Vector3d>& axes) {
+  const std::size_t n = axes.size();
+  for (std::size_t a = 0; a < n; ++a) {
+    for (const double sign : {-1.0, 1.0})
+      axes.push_back(Eigen::AngleAxisd(sign * turn, sight) * axes[a]);
+  }
+}
+
 }  // namespace detail
 
 /// How far the fitted hand can reach from its palm's centre [m]: the extended hand's farthest
@@ -75,12 +85,14 @@ inline void long_axes(std::span<const Eigen::Vector3d> data, const Eigen::Vector
 }
 
 /// The starts of a search over `data` (camera frame, the camera at the origin): every pose
-/// of `poses`, at both ends of each long axis, palm towards the camera and away, at scale 1.
-/// With `arm_exit` (where the cluster leaves the image: the arm comes in from there), only at
-/// the end away from it.
+/// of `poses`, at both ends of each long axis and of each axis turned by +-`turn` [rad] about
+/// the line of sight (none when 0), palm towards the camera and away, at scale 1. With
+/// `arm_exit` (where the cluster leaves the image: the arm comes in from there), only at the
+/// end away from it.
 inline void search_starts(std::span<const Eigen::Vector3d> data, const HandModel& model,
                           std::span<const HandPose> poses, std::vector<HandFitStart>& out,
-                          const std::optional<Eigen::Vector3d>& arm_exit = std::nullopt) {
+                          const std::optional<Eigen::Vector3d>& arm_exit = std::nullopt,
+                          double turn = 0.0) {
   out.clear();
   if (data.empty())
     return;
@@ -90,6 +102,8 @@ inline void search_starts(std::span<const Eigen::Vector3d> data, const HandModel
   centre /= static_cast<double>(data.size());
   std::vector<Eigen::Vector3d> axes;
   detail::long_axes(data, centre, axes);
+  if (turn > 0.0)
+    detail::turned_axes(centre.normalized(), turn, axes);
   const HandDimensions& d = model.dimensions();
   for (const Eigen::Vector3d& axis : axes) {
     for (const double end : {1.0, -1.0}) {
