@@ -1,6 +1,7 @@
 # segment_scene, register_pair, evaluate and evaluate_real on bad command lines and bad files
 # (issue 23, groups 8 and 10): each must end with its documented exit code and a line naming
-# what is wrong. -DSEGMENT=... -DREGISTER=... -DEVALUATE=... -DEVALUATE_REAL=...
+# what is wrong; and evaluate_real's JSON for one frame holds the fit's residuals.
+# -DSEGMENT=... -DREGISTER=... -DEVALUATE=... -DEVALUATE_REAL=...
 # -DDATA=../shared/data/real -DDIR=scratch folder
 file(REMOVE_RECURSE ${DIR})
 file(MAKE_DIRECTORY ${DIR})
@@ -67,6 +68,24 @@ expect_exit(2 "--scale must lie within 0.5 and 2, not '3'" TRUE
             ${EVALUATE_REAL} ${manifest} --scale 1,3)
 expect_exit(2 "--threads must lie within 0-256, not '-1'" TRUE
             ${EVALUATE_REAL} ${manifest} --threads -1)
+# One frame's JSON: the fitted hand's residuals beside its gesture.
+file(STRINGS ${manifest} lines)
+list(GET lines 0 header)
+list(GET lines 1 first)
+string(REGEX MATCH "^[^\t]+" png "${first}")
+file(COPY ${DATA}/asl_kinect_dev/${png} DESTINATION ${DIR})
+file(WRITE ${DIR}/one.tsv "${header}\n${first}\n")
+execute_process(COMMAND ${EVALUATE_REAL} ${DIR}/one.tsv --json ${DIR}/one.json
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "evaluate_real on one frame: exit code ${rc}:\n${err}")
+endif()
+file(READ ${DIR}/one.json json)
+foreach(key fit_rms_mm model_rms_mm inlier_share coverage arm_coverage)
+  if(NOT json MATCHES "\"${key}\": [0-9]")
+    message(FATAL_ERROR "evaluate_real --json: no number for ${key} in:\n${json}")
+  endif()
+endforeach()
 expect_exit(2 "--population must lie within 1-1000, not '0'" FALSE ${EVALUATE} --population 0)
 expect_exit(2 "--hand-distance needs a number, not 'far'" FALSE ${EVALUATE} --hand-distance far)
 expect_exit(2 "--seed must lie within" FALSE ${EVALUATE} --seed -1)

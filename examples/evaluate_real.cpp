@@ -137,6 +137,8 @@ struct Outcome {
   std::string name, label, predicted, state, template_name, fingers, handedness;
   double at_scale = 1.0;  ///< the --scale it ran at
   double scale = std::nan(""), fit_rms_mm = std::nan("");
+  double model_rms_mm = std::nan(""), inlier_share = std::nan(""), coverage = std::nan("");
+  double arm_coverage = std::nan("");
   double rmse_mm = std::nan(""), score_mm = std::nan("");
   bool scored = false, right = false;
 };
@@ -203,6 +205,10 @@ Outcome run_frame(const ex::ManifestEntry& f, double at_scale, const handpose::T
         out.fingers = describe(hand->hand->fingers);
         out.scale = fit.scale;
         out.fit_rms_mm = fit.residuals.data_rms * 1e3;
+        out.model_rms_mm = fit.residuals.model_rms * 1e3;
+        out.inlier_share = fit.residuals.inlier_share;
+        out.coverage = fit.residuals.coverage;
+        out.arm_coverage = fit.residuals.arm_coverage;
       }
     }
   } catch (const std::exception& e) {
@@ -334,6 +340,10 @@ int main(int argc, char** argv) {
          << json_escape(u.template_name) << "\", \"handedness\": \"" << u.handedness
          << "\", \"fingers\": \"" << u.fingers << "\", \"scale\": " << json_number(u.scale)
          << ", \"fit_rms_mm\": " << json_number(u.fit_rms_mm)
+         << ", \"model_rms_mm\": " << json_number(u.model_rms_mm)
+         << ", \"inlier_share\": " << json_number(u.inlier_share)
+         << ", \"coverage\": " << json_number(u.coverage)
+         << ", \"arm_coverage\": " << json_number(u.arm_coverage)
          << ", \"right\": " << (u.right ? "true" : "false") << "}";
     }
     js << "\n]}\n";
