@@ -29,6 +29,7 @@
 #include <fstream>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -136,9 +137,8 @@ Options parse(int argc, char** argv) try {
 struct Outcome {
   std::string name, label, predicted, state, template_name, fingers, handedness;
   double at_scale = 1.0;  ///< the --scale it ran at
-  double scale = std::nan(""), fit_rms_mm = std::nan("");
-  double model_rms_mm = std::nan(""), inlier_share = std::nan(""), coverage = std::nan("");
-  double arm_coverage = std::nan("");
+  double scale = std::nan("");
+  std::optional<handpose::HandFitResiduals> fit;  ///< the fitted hand's, when there is one
   double rmse_mm = std::nan(""), score_mm = std::nan("");
   bool scored = false, right = false;
 };
@@ -165,6 +165,20 @@ std::string json_number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.3f", v);
   return buf;
+}
+
+/// The fit's residuals as JSON fields (null without a fitted hand): data and model RMS [mm],
+/// inlier share, coverage and forearm coverage.
+std::string fit_fields(const std::optional<handpose::HandFitResiduals>& r) {
+  const auto field = [](const char* name, double v) {
+    return std::string(", \"") + name + "\": " + json_number(v);
+  };
+  const double none = std::nan("");
+  return field("fit_rms_mm", r ? r->data_rms * 1e3 : none) +
+         field("model_rms_mm", r ? r->model_rms * 1e3 : none) +
+         field("inlier_share", r ? r->inlier_share : none) +
+         field("coverage", r ? r->coverage : none) +
+         field("arm_coverage", r ? r->arm_coverage : none);
 }
 
 std::string describe(const handpose::FingerStates& s) {
@@ -204,11 +218,7 @@ Outcome run_frame(const ex::ManifestEntry& f, double at_scale, const handpose::T
         out.handedness = handpose::handedness_name(fit.handedness);
         out.fingers = describe(hand->hand->fingers);
         out.scale = fit.scale;
-        out.fit_rms_mm = fit.residuals.data_rms * 1e3;
-        out.model_rms_mm = fit.residuals.model_rms * 1e3;
-        out.inlier_share = fit.residuals.inlier_share;
-        out.coverage = fit.residuals.coverage;
-        out.arm_coverage = fit.residuals.arm_coverage;
+        out.fit = fit.residuals;
       }
     }
   } catch (const std::exception& e) {
@@ -266,7 +276,8 @@ int main(int argc, char** argv) {
                      "%.1f mm)\n",
                      f.name.c_str(), at_scale, f.label.c_str(), out.predicted.c_str(),
                      out.state.c_str(), out.template_name.c_str(), out.score_mm,
-                     out.handedness.c_str(), out.fingers.c_str(), out.scale, out.fit_rms_mm);
+                     out.handedness.c_str(), out.fingers.c_str(), out.scale,
+                     out.fit ? out.fit->data_rms * 1e3 : std::nan(""));
       }
       outcomes.push_back(out);
     }
@@ -339,12 +350,7 @@ int main(int argc, char** argv) {
          << ", \"score_mm\": " << json_number(u.score_mm) << ", \"template\": \""
          << json_escape(u.template_name) << "\", \"handedness\": \"" << u.handedness
          << "\", \"fingers\": \"" << u.fingers << "\", \"scale\": " << json_number(u.scale)
-         << ", \"fit_rms_mm\": " << json_number(u.fit_rms_mm)
-         << ", \"model_rms_mm\": " << json_number(u.model_rms_mm)
-         << ", \"inlier_share\": " << json_number(u.inlier_share)
-         << ", \"coverage\": " << json_number(u.coverage)
-         << ", \"arm_coverage\": " << json_number(u.arm_coverage)
-         << ", \"right\": " << (u.right ? "true" : "false") << "}";
+         << fit_fields(u.fit) << ", \"right\": " << (u.right ? "true" : "false") << "}";
     }
     js << "\n]}\n";
     if (!js)
