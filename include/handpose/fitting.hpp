@@ -5,6 +5,7 @@
 /// The articulated fit of the 26-DoF hand (HandFitter) and the gestures read from the fitted
 /// fingers' states.
 
+#include <handpose/fitting/depth_image.hpp>
 #include <handpose/fitting/fit_params.hpp>
 #include <handpose/fitting/fit_energy.hpp>
 #include <handpose/fitting/fit_parts.hpp>

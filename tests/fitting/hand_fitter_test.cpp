@@ -111,6 +111,16 @@ TEST_CASE("HandFitter: the analytic Jacobian is the residuals' derivative", "[fi
   const Eigen::Isometry3d T = view(0.7);
   const Rendered r = render(model, truth, T);
   HandFitter fitter(model);
+  // Also with the camera's view and the frame's depth: the forearm's samples, each measured
+  // against its nearest data point or the frame's point on its line of sight.
+  const bool with_depth = GENERATE(false, true);
+  INFO("with the view and depth: " << with_depth);
+  if (with_depth) {
+    const handpose::synth::DepthCamera cam;
+    const handpose::FitView v{cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height};
+    fitter.set_view(v);
+    fitter.set_depth(handpose::DepthImage::of(r.points, v));
+  }
   // A state off the truth, so that residuals are not all zero: every angle moved inside its
   // limits, the hand shifted, turned and scaled.
   HandFitStart at{HandPose::blend(truth, HandPose::named("approach_3"), 0.4), T, 1.07};
@@ -168,6 +178,95 @@ TEST_CASE("HandFitter recovers a hand's pose and scale from a start near it", "[
     CHECK(fit.residuals.coverage > 0.9);
     CHECK(handpose::gesture_of(handpose::finger_states(fitter.model(), fit.pose)) == "gun");
   }
+}
+
+TEST_CASE(
+    "HandFitter with the frame's depth: a forearm on the image's data or hidden is not asked of "
+    "the hand's points",
+    "[fitting]") {
+  // The hand's points alone are fitted (the arm is another cluster, or not in view), from the
+  // truth, with the camera's view: the forearm's samples are asked to have data.
+  const HandModel model;
+  const HandPose truth = HandPose::named("palm");
+  const Eigen::Isometry3d T = handpose::synth::canonical_view(0.7);
+  const handpose::synth::DepthCamera cam = handpose::synth::DepthCamera{}.ideal();
+  const handpose::FitView v{cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height};
+  const auto fit_hand = [&](const handpose::synth::Scene& scene, bool with_depth) {
+    const auto f = cam.render(scene, 1);
+    const auto hand = f.indices_of(handpose::synth::Label::hand);
+    std::vector<Eigen::Vector3f> hand_points;
+    for (const auto i : hand)
+      hand_points.push_back(f.points[i]);
+    const auto depth = handpose::DepthImage::of(f.points, v);
+    REQUIRE(depth.has_value());
+    HandFitter fitter(model);
+    fitter.set_view(v);
+    if (with_depth)
+      fitter.set_depth(depth);
+    const HandFit fit = fitter.fit(f.points, hand, HandFitStart{truth, T, 1.0});
+    REQUIRE(fit.ok());
+    return fit;
+  };
+  const auto hand_only = handpose::synth::hand_primitives(model, truth, false).transformed(T);
+  SECTION("the arm in the image, outside the hand's points") {
+    const auto scene = handpose::synth::hand_primitives(model, truth, true).transformed(T);
+    const HandFit blind = fit_hand(scene, false), seen = fit_hand(scene, true);
+    CHECK(blind.residuals.arm_coverage < 0.5);
+    CHECK(seen.residuals.arm_coverage > 0.9);
+    CHECK(seen.residuals.model_rms < 0.5 * blind.residuals.model_rms);
+    CHECK(median_error(seen, model, truth, T) < 0.003);
+  }
+  SECTION("the arm hidden behind a board in front of it, or in free space") {
+    // The board covers the forearm's half from the wrist, 10 cm nearer the camera.
+    const Eigen::Vector3d wrist = T * model.joints(truth).wrist;
+    const Eigen::Vector3d elbow = T * model.joints(truth).elbow;
+    const Eigen::Vector3d centre = wrist + 0.25 * (elbow - wrist) - Eigen::Vector3d(0, 0, 0.1);
+    const auto board = handpose::synth::Primitive::box(centre, Eigen::Matrix3d::Identity(),
+                                                       Eigen::Vector3d(0.06, 0.06, 0.005),
+                                                       handpose::synth::Label::object);
+    auto hidden = hand_only;
+    hidden.add(board);
+    const HandFit free = fit_hand(hand_only, true), behind = fit_hand(hidden, true);
+    CHECK(free.residuals.arm_coverage < 0.5);
+    CHECK(behind.residuals.model_samples < free.residuals.model_samples);
+    CHECK(behind.residuals.model_rms < free.residuals.model_rms);
+  }
+}
+
+TEST_CASE("DepthImage: an organised cloud's depth read in place, and bad images refused",
+          "[fitting]") {
+  // A 20 x 10 image, depth 1 m + u mm at pixel (u, v), none in row 5.
+  const handpose::FitView v{100.0, 100.0, 9.5, 4.5, 20, 10};
+  std::vector<Eigen::Vector3f> image;
+  for (int r = 0; r < v.height; ++r) {
+    for (int u = 0; u < v.width; ++u) {
+      const float z = r == 5 ? NAN : 1.0f + 0.001f * static_cast<float>(u);
+      image.emplace_back((static_cast<float>(u) - 9.5f) * z / 100.0f,
+                         (static_cast<float>(r) - 4.5f) * z / 100.0f, z);
+    }
+  }
+  const auto depth = handpose::DepthImage::of(image, v);
+  REQUIRE(depth.has_value());
+  CHECK(depth->width() == 20);
+  CHECK(depth->height() == 10);
+  CHECK(std::abs(depth->at(10, 3) - 1.010) < 1e-6);
+  CHECK(std::abs(depth->at(19, 9) - 1.019) < 1e-6);
+  CHECK(std::isnan(depth->at(10, 5)));  // no depth there
+  CHECK(std::isnan(depth->at(-1, 3)));  // outside the image
+  CHECK(std::isnan(depth->at(20, 3)));
+  CHECK(std::isnan(depth->at(3, 10)));
+  image[3 * 20 + 10] = Eigen::Vector3f(0.0f, 0.0f, 1.5f);  // read in place, not copied
+  CHECK(depth->at(10, 3) == 1.5);
+  // A cloud that is not the view's image has none; a fitter takes an image only of its view's
+  // size, and a view of another size forgets the image.
+  CHECK_FALSE(handpose::DepthImage::of(std::vector<Eigen::Vector3f>(199), v).has_value());
+  HandFitter fitter;
+  CHECK_THROWS_WITH(fitter.set_depth(depth), Catch::Matchers::Contains("view"));
+  fitter.set_view(handpose::FitView{100.0, 100.0, 9.5, 4.5, 20, 11});
+  CHECK_THROWS_WITH(fitter.set_depth(depth), Catch::Matchers::Contains("view"));
+  fitter.set_view(v);
+  fitter.set_depth(depth);
+  fitter.set_depth(std::nullopt);
 }
 
 TEST_CASE("HandFitter::search finds the hand from the cluster's shape alone", "[fitting]") {
@@ -277,8 +376,7 @@ TEST_CASE("The search's starts lie along the cluster's long axis and along it tu
     CHECK(std::abs(y.dot(sight)) < 1e-9);  // turned about the line of sight only
     CHECK((angle < 1e-6 || std::abs(angle - turn) < 1e-6));
     off_axis += angle > 1e-6 ? 1 : 0;
-    CHECK((s.T_camera_hand.linear().transpose() * s.T_camera_hand.linear())
-              .isIdentity(1e-12));
+    CHECK((s.T_camera_hand.linear().transpose() * s.T_camera_hand.linear()).isIdentity(1e-12));
   }
   CHECK(off_axis == 2 * static_cast<int>(along.size()));
 }

@@ -108,12 +108,13 @@ Eigen::Vector3d nyu_joint(const handpose::HandFit& fit, int j) {
   return 0.5 * (at("wrist") + at("middle_mcp"));
 }
 
-}  // namespace
-
-TEST_CASE("the NYU frame's fitted hand lies on its labelled joints", "[matching][real][fit]") {
+// The NYU frame's fitted hand against its labelled joints: the mean error [m] of the five
+// fingertips and of the 14 joints; with `view`, the camera's as track_kinect gives it.
+std::pair<double, double> nyu_errors(bool view) {
   const auto cloud = nyu_frame1();
-  handpose::EstimatorParams ep = nyu_params();
-  handpose::HandPoseEstimator est(paper_gestures(), ep);
+  handpose::HandPoseEstimator est(paper_gestures(), nyu_params());
+  if (view)
+    est.set_view(handpose::FitView{588.036865, 587.075073, 320.0, 240.0, 640, 480});
   const handpose::Track* hand = est.process(cloud.points).track("hand");
   REQUIRE(hand != nullptr);
   REQUIRE(hand->hand.has_value());
@@ -126,9 +127,28 @@ TEST_CASE("the NYU frame's fitted hand lies on its labelled joints", "[matching]
     if (j == 0 || j == 2 || j == 4 || j == 6 || j == 8)
       tips += e;
   }
+  return {tips / 5.0, all / 14.0};
+}
+
+}  // namespace
+
+TEST_CASE("the NYU frame's fitted hand lies on its labelled joints", "[matching][real][fit]") {
   // The issue's bar: the five fingertips within 20 mm on average, the 14 joints within 25 mm.
-  CHECK(tips / 5.0 < 0.020);
-  CHECK(all / 14.0 < 0.025);
+  const auto [tips, joints] = nyu_errors(false);
+  CHECK(tips < 0.020);
+  CHECK(joints < 0.025);
+}
+
+TEST_CASE("the NYU frame with the camera's view: the forearm on the arm outside the hand's cluster",
+          "[matching][real][fit]") {
+  // With the view the forearm is sampled; the hand's cluster holds no arm (it runs back to the
+  // body), and the forearm's samples are measured against the frame's depth on their lines
+  // of sight too (HandFitter::set_depth). The fingertips meet the bar; the joints stay at the
+  // level reached, 26.0 mm (the bar, 25 mm, is a known gap: README). Without the frame's depth
+  // the fit shrank to scale 0.8: 32.9 and 45.9 mm.
+  const auto [tips, joints] = nyu_errors(true);
+  CHECK(tips < 0.020);
+  CHECK(joints < 0.027);
 }
 
 namespace {

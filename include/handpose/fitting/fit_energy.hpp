@@ -16,6 +16,7 @@
 #include <numbers>
 #include <optional>
 #include <span>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -23,6 +24,7 @@
 #include <Eigen/Geometry>
 #include <handpose/cloud/concept.hpp>
 #include <handpose/cloud/eigen.hpp>
+#include <handpose/fitting/depth_image.hpp>
 #include <handpose/fitting/fit_params.hpp>
 #include <handpose/fitting/fit_parts.hpp>
 #include <handpose/fitting/hand_search.hpp>
@@ -64,8 +66,17 @@ class FitEnergy {
     if (view)
       view->validate();
     view_ = view;
+    if (depth_ && (!view_ || depth_->width() != view_->width || depth_->height() != view_->height))
+      depth_.reset();  // the depth was another image's
   }
   [[nodiscard]] const std::optional<FitView>& view() const noexcept { return view_; }
+  /// The frame's depth (HandFitter::set_depth), or none.
+  /// @throws std::invalid_argument for an image without a view or of another size than it
+  void set_depth(const std::optional<DepthImage>& depth) {
+    if (depth && (!view_ || depth->width() != view_->width || depth->height() != view_->height))
+      throw std::invalid_argument("HandFitter::set_depth: the image must be the view's size");
+    depth_ = depth;
+  }
   [[nodiscard]] std::span<const Eigen::Vector3d> data() const noexcept { return data_; }
   [[nodiscard]] const PosedHand& posed() const noexcept { return posed_; }
   [[nodiscard]] const HandPose& pose() const noexcept { return pose_; }
@@ -82,6 +93,9 @@ class FitEnergy {
     Eigen::Vector3d local = Eigen::Vector3d::Zero();  ///< a model sample's part coordinates
     /// A data point's contact with its part, at the placement the pair was made at.
     detail::PartContact contact;
+    /// [m] a model sample's data: its nearest data point, or for the forearm the frame's own
+    /// point on its line of sight where that is nearer (seen_at).
+    Eigen::Vector3d target = Eigen::Vector3d::Zero();
   };
 
   /// The finite points of `cloud` at `indices` (every point when empty), every k-th up to
@@ -225,8 +239,34 @@ class FitEnergy {
         pairs_.push_back(Correspondence{i, part, false, Eigen::Vector3d::Zero(), c});
     }
     sample_visible_model();
-    for (const Sample& s : samples_)
-      pairs_.push_back(Correspondence{nearest_data(s.at), s.part, true, s.local, {}});
+    for (const Sample& s : samples_) {
+      const std::size_t near = nearest_data(s.at);
+      Eigen::Vector3d target = data_[near];
+      if (posed_.parts[s.part].forearm) {
+        const std::optional<Eigen::Vector3d> seen = seen_at(s.at);
+        if (seen && seen->z() < s.at.z() - p_.hidden)
+          continue;  // hidden by a surface in front: the camera cannot see it
+        if (seen && (*seen - s.at).squaredNorm() < (target - s.at).squaredNorm())
+          target = *seen;
+      }
+      pairs_.push_back(Correspondence{near, s.part, true, s.local, {}, target});
+    }
+  }
+
+  /// The point the frame's depth (set_depth) holds on the line of sight through model point
+  /// `m` [m, camera frame], or none (no depth set, or none measured there): a forearm's
+  /// sample is measured against it too, so an arm that runs on outside the hand's cluster (to
+  /// the body) is data, and a surface in front of the sample hides it.
+  [[nodiscard]] std::optional<Eigen::Vector3d> seen_at(const Eigen::Vector3d& m) const {
+    if (!depth_ || !(m.z() > 0.0))
+      return std::nullopt;
+    const FitView& v = *view_;
+    const double u = std::round(v.fx * m.x() / m.z() + v.cx);
+    const double w = std::round(v.fy * m.y() / m.z() + v.cy);
+    const double z = depth_->at(static_cast<int>(u), static_cast<int>(w));
+    if (!std::isfinite(z))
+      return std::nullopt;
+    return Eigen::Vector3d((u - v.cx) * z / v.fx, (w - v.cy) * z / v.fy, z);
   }
 
   /// The data point nearest to `m`: through the grid, or by a scan when the grid declines
@@ -258,7 +298,7 @@ class FitEnergy {
   /// placement is not the one the pair was made at (a data point's contact is found again).
   double linear_residual(const Correspondence& c, FitJacobianRow* J, bool moved = false) const {
     const detail::FitPart& part = posed_.parts[c.part];
-    const Eigen::Vector3d& d = data_[c.point];
+    const Eigen::Vector3d& d = c.model ? c.target : data_[c.point];
     if (!c.model) {
       // The pair's own contact, unless the hand moved since it was made.
       const detail::PartContact contact = moved ? detail::contact(part, posed_, d) : c.contact;
@@ -452,6 +492,7 @@ class FitEnergy {
   HandModel model_;
   HandFitParams p_;
   std::optional<FitView> view_;
+  std::optional<DepthImage> depth_;  ///< the frame's depth, the view's size
   std::vector<Eigen::Vector3d> data_;
   double spacing_ = 0.0;  ///< [m] the median distance of a data point to its nearest
   std::vector<double> spacings_;

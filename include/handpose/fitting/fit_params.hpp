@@ -53,7 +53,10 @@ struct HandFitParams {
   double sample_spacings = 2.5;
   double arm_slack = 0.015;  ///< [m] how far inside the forearm's capsule the arm may lie
   double covered = 0.01;     ///< [m] a model sample with data this near counts as covered
-  double min_scale = 0.8;    ///< the global scale's bounds (1 = the model's dimensions)
+  /// [m] with the frame's depth (HandFitter::set_depth), a forearm sample whose pixel holds a
+  /// surface more than this in front of it is hidden and not asked to have data.
+  double hidden = 0.02;
+  double min_scale = 0.8;  ///< the global scale's bounds (1 = the model's dimensions)
   double max_scale = 1.25;
   /// Temporal prior [1/rad^2, per DoF] pulling the angles towards the last frame's fit, and
   /// the scale's towards its last value; weights against the mean squared residual [m^2].
@@ -93,8 +96,8 @@ struct HandFitParams {
       bad("damping", "must be >= 0 and finite");
     if (!positive(huber) || !positive(outlier) || !positive(model_huber) || !positive(covered))
       bad("huber, outlier, model_huber and covered", "must be > 0 and finite");
-    if (!non_negative(arm_slack) || !non_negative(sample_spacings))
-      bad("arm_slack and sample_spacings", "must be >= 0 and finite");
+    if (!non_negative(arm_slack) || !non_negative(sample_spacings) || !non_negative(hidden))
+      bad("arm_slack, sample_spacings and hidden", "must be >= 0 and finite");
     if (!non_negative(model_weight) || !non_negative(temporal_angles) ||
         !non_negative(temporal_scale) || !non_negative(dip_coupling))
       bad("model_weight, temporal_angles, temporal_scale and dip_coupling",

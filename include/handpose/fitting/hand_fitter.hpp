@@ -71,6 +71,13 @@ class HandFitter {
   /// @throws std::invalid_argument for an invalid view (FitView::validate)
   void set_view(std::optional<FitView> view) { e_.set_view(view); }
   [[nodiscard]] const std::optional<FitView>& view() const noexcept { return e_.view(); }
+  /// The depth image the next fits' points come from, or none (the default): a forearm sample
+  /// hidden by a surface in front of it (HandFitParams::hidden) is not asked to have data, and
+  /// the frame's point on its line of sight is its data where nearer than the points' nearest
+  /// (an arm that runs on outside the points). The image is read in place: its cloud must
+  /// outlive the fits. Holds until changed; a view of another size, or none, clears it.
+  /// @throws std::invalid_argument for an image without a view or of another size than it
+  void set_depth(const std::optional<DepthImage>& depth) { e_.set_depth(depth); }
 
   /// Fits from `start` the points of `cloud` at `indices` (every point when empty).
   /// too_few_points when fewer than min_points are finite; degenerate when the start is no

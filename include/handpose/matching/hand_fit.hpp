@@ -22,6 +22,7 @@
 #include <handpose/cloud/concept.hpp>
 #include <handpose/detail/math.hpp>
 #include <handpose/detail/parallel.hpp>
+#include <handpose/fitting/depth_image.hpp>
 #include <handpose/fitting/finger_states.hpp>
 #include <handpose/fitting/hand_fitter.hpp>
 #include <handpose/fitting/hand_search.hpp>
@@ -161,6 +162,12 @@ class HandFitStage {
       points_.assign(front->points.begin(), front->points.end());
     else
       gather(cloud, indices, c, hand->cluster);
+    // The frame's depth is the caller's cloud, read in place: not kept past this frame.
+    look_at_depth(&cloud);
+    const struct Forget {
+      HandFitStage& s;
+      ~Forget() { s.look_at_depth<Cloud>(nullptr); }
+    } forget{*this};
     searched_ = false;
     HandFit fit = fresh || !last_ ? search(*hand) : confirm_side(*hand, follow(*hand));
     if (!fit.ok()) {
@@ -213,6 +220,16 @@ class HandFitStage {
   }
 
  private:
+  // The frame's depth to every fitter where the cloud is the view's image (DepthImage::of),
+  // none for a null cloud: the forearm's samples are tested against it.
+  template <point_cloud Cloud>
+  void look_at_depth(const Cloud* cloud) {
+    const std::optional<DepthImage> image =
+        cloud != nullptr && p_.view ? DepthImage::of(*cloud, *p_.view) : std::nullopt;
+    for (auto& f : fitters_)
+      f.set_depth(image);
+  }
+
   // The front of a wider cluster the hand track is on (of its fronts, the nearest to its
   // pose), or null when it is on a whole cluster.
   [[nodiscard]] static const ClusterCloud* front_of(const FrameClusters& clusters,
