@@ -61,7 +61,9 @@ handpose::EstimatorParams params(int threads) {
 // each iteration processes the next frame, cycling, as a live stream does. Arguments: the
 // threads; 3 (palm, gun, fist), the 10 named gestures or all 15 (whose label is the
 // templates': the approach poses have no finger-state rule); FitStageParams::templates_by_fit.
-void BM_ProcessTrackingFrame(benchmark::State& state) {
+// With `view`, the camera's image is set (HandPoseEstimator::set_view), as track_kinect sets
+// it: the fitted forearm is sampled and tested against the frame's depth.
+void tracking_frame(benchmark::State& state, bool view) {
   const auto& d = data();
   auto p = params(static_cast<int>(state.range(0)));
   p.matcher.fit.templates_by_fit = state.range(2) != 0;
@@ -69,6 +71,10 @@ void BM_ProcessTrackingFrame(benchmark::State& state) {
                                   : state.range(1) == 10 ? d.named
                                                          : d.gestures,
                                   p);
+  if (view) {
+    const hs::DepthCamera c;
+    est.set_view(handpose::FitView{c.fx, c.fy, c.cx, c.cy, c.width, c.height});
+  }
   const auto warm = static_cast<std::size_t>(1 + p.matcher.follow.confirm_searches);
   for (std::size_t k = 0; k < warm; ++k)
     (void)est.process(d.frames[k]);
@@ -89,6 +95,17 @@ void BM_ProcessTrackingFrame(benchmark::State& state) {
   state.counters["matching_ms"] = sum.matching / static_cast<double>(n);
   state.counters["templates"] = static_cast<double>(est.matcher().templates().size());
 }
+void BM_ProcessTrackingFrame(benchmark::State& state) {
+  tracking_frame(state, false);
+}
+void BM_ProcessTrackingFrameWithView(benchmark::State& state) {
+  tracking_frame(state, true);
+}
+BENCHMARK(BM_ProcessTrackingFrameWithView)
+    ->Args({1, 3, 1})
+    ->Args({1, 10, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_ProcessTrackingFrame)
     ->Args({1, 3, 1})
     ->Args({1, 10, 1})
