@@ -267,6 +267,9 @@ TEST_CASE("DepthImage: an organised cloud's depth read in place, and bad images 
   fitter.set_view(v);
   fitter.set_depth(depth);
   fitter.set_depth(std::nullopt);
+  handpose::HandFitParams bad;
+  bad.hidden = -0.01;
+  CHECK_THROWS_WITH(HandFitter(HandModel{}, bad), Catch::Matchers::Contains("hidden"));
 }
 
 TEST_CASE("HandFitter::search finds the hand from the cluster's shape alone", "[fitting]") {

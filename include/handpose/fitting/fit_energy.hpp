@@ -66,16 +66,20 @@ class FitEnergy {
     if (view)
       view->validate();
     view_ = view;
-    if (depth_ && (!view_ || depth_->width() != view_->width || depth_->height() != view_->height))
+    if (depth_ && !is_views(*depth_))
       depth_.reset();  // the depth was another image's
   }
   [[nodiscard]] const std::optional<FitView>& view() const noexcept { return view_; }
   /// The frame's depth (HandFitter::set_depth), or none.
   /// @throws std::invalid_argument for an image without a view or of another size than it
   void set_depth(const std::optional<DepthImage>& depth) {
-    if (depth && (!view_ || depth->width() != view_->width || depth->height() != view_->height))
+    if (depth && !is_views(*depth))
       throw std::invalid_argument("HandFitter::set_depth: the image must be the view's size");
     depth_ = depth;
+  }
+  /// Whether `depth` is of the view's size (false without a view).
+  [[nodiscard]] bool is_views(const DepthImage& depth) const noexcept {
+    return view_ && depth.width() == view_->width && depth.height() == view_->height;
   }
   [[nodiscard]] std::span<const Eigen::Vector3d> data() const noexcept { return data_; }
   [[nodiscard]] const PosedHand& posed() const noexcept { return posed_; }
