@@ -233,6 +233,47 @@ TEST_CASE(
   }
 }
 
+TEST_CASE("HandFitter with a view: a hand's part outside the image is asked to have data",
+          "[fitting]") {
+  // A crop whose edge cuts the fingers at their middle joints, as a crop too tight for the hand
+  // would: the points of the fingers beyond it are not in the crop. The hand's parts outside
+  // the image have no data there, so a hand that puts its fingers there pays for them (the
+  // forearm, which leaves the image, does not).
+  const HandModel model;
+  const HandPose truth = HandPose::named("palm");
+  const Eigen::Isometry3d T = handpose::synth::canonical_view(0.7);
+  const handpose::synth::DepthCamera cam = handpose::synth::DepthCamera{}.ideal();
+  const Rendered r = render(model, truth, T);
+  const auto k = model.joints(truth).transformed(T).keypoints();
+  const auto row = [&](const Eigen::Vector3d& p) { return cam.fy * p.y() / p.z() + cam.cy; };
+  // Keypoints 10 and 12: the middle finger's PIP and tip.
+  const bool up = row(k[12]) < row(k[0]);
+  const int cut = static_cast<int>(std::round(row(k[10])));
+  const int top = up ? cut : 0, height = up ? cam.height - cut : cut;
+  const handpose::FitView crop{cam.fx, cam.fy, cam.cx, cam.cy - top, cam.width, height};
+  std::vector<std::uint32_t> in_crop;
+  for (const auto i : r.indices)
+    if (crop.sees(r.points[i]))
+      in_crop.push_back(i);
+  REQUIRE(in_crop.size() < r.indices.size());
+  const auto fit_with = [&](const std::vector<std::uint32_t>& indices) {
+    handpose::HandFitParams p;
+    p.iterations = 1;
+    p.damping = 1e7;  // a vanishing step: the truth's own residuals, not a fit's
+    HandFitter fitter(model, p);
+    fitter.set_view(crop);
+    const HandFit fit = fitter.fit(r.points, indices, HandFitStart{truth, T, 1.0});
+    REQUIRE(fit.ok());
+    return fit;
+  };
+  const HandFit whole = fit_with(r.indices), cropped = fit_with(in_crop);
+  // The same samples either way: the view decides which are asked, not the data.
+  CHECK(cropped.residuals.model_samples == whole.residuals.model_samples);
+  CHECK(whole.residuals.coverage > 0.9);
+  CHECK(cropped.residuals.coverage < whole.residuals.coverage - 0.1);
+  CHECK(cropped.residuals.model_rms > 3.0 * whole.residuals.model_rms);
+}
+
 TEST_CASE("DepthImage: an organised cloud's depth read in place, and bad images refused",
           "[fitting]") {
   // A 20 x 10 image, depth 1 m + u mm at pixel (u, v), none in row 5.

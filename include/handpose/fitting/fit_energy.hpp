@@ -195,8 +195,9 @@ class FitEnergy {
   }
 
   /// The model surface the camera sees, sampled: points of every part on the side facing
-  /// the camera, inside the view and not hidden by another part, into samples_. The forearm
-  /// only with a view: without one, where the arm leaves the data is not known.
+  /// the camera and not hidden by another part, into samples_. The forearm only with a view
+  /// and inside it: where the arm leaves the data is not known otherwise. The hand's parts
+  /// outside the view too: a hand is in the image, and no data lies beyond its border.
   void sample_visible_model() {
     samples_.clear();
     for (std::size_t k = 0; k < posed_.parts.size(); ++k) {
@@ -205,7 +206,7 @@ class FitEnergy {
         continue;
       const auto add = [&](const Eigen::Vector3d& local) {
         const Eigen::Vector3d m = detail::part_point(c, posed_, local);
-        if ((!view_ || view_->sees(m)) && !detail::occluded(posed_, k, m))
+        if ((!c.forearm || view_->sees(m)) && !detail::occluded(posed_, k, m))
           samples_.push_back({m, k, local});
       };
       if (c.box) {

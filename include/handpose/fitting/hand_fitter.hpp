@@ -65,9 +65,10 @@ class HandFitter {
   [[nodiscard]] const HandModel& model() const noexcept { return e_.model(); }
   [[nodiscard]] const HandFitParams& params() const noexcept { return e_.params(); }
 
-  /// The camera's image, when the points come from one: model samples outside it are not
-  /// asked to have data, and the forearm's are asked to inside it. Without a view (the
-  /// default) the forearm has no model-to-data term. Holds until changed.
+  /// The camera's image, when the points come from one: the forearm's samples are asked to
+  /// have data inside it, not outside (the arm leaves the image); the hand's are asked
+  /// outside it too (a hand is in the image: no data lies beyond its border). Without a view
+  /// (the default) the forearm has no model-to-data term. Holds until changed.
   /// @throws std::invalid_argument for an invalid view (FitView::validate)
   void set_view(std::optional<FitView> view) { e_.set_view(view); }
   [[nodiscard]] const std::optional<FitView>& view() const noexcept { return e_.view(); }
