@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <span>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -69,12 +70,12 @@ bool same_line(const std::string& got, const std::string& want) {
   return true;
 }
 
-// Every sequence at every golden seed, its first `frames` frames (0 = all), against the trace.
-void check_against_trace(std::size_t frames) {
+// Every sequence at `seeds`, its first `frames` frames (0 = all), against the trace.
+void check_against_trace(std::size_t frames, std::span<const std::uint64_t> seeds) {
   const auto all = synth::make_templates();
   REQUIRE(recorded().size() == synth::sequence_names().size() * std::size(test::golden_seeds));
   for (const auto& sequence : synth::sequence_names()) {
-    for (const auto seed : test::golden_seeds) {
+    for (const auto seed : seeds) {
       const auto& want = recorded().at({sequence, seed});
       std::size_t frame = 0;
       test::golden_trace(sequence, seed, frames, all, [&](const std::string& got) {
@@ -102,14 +103,16 @@ TEST_CASE("golden trace: the line compare tells numbers 1e-9 apart from words", 
   CHECK_FALSE(same_line(a, a + " 1"));
 }
 
-TEST_CASE("golden trace: the first two frames of every sequence at seeds 0-4 are as recorded",
+TEST_CASE("golden trace: the first two frames of every sequence at seed 0 are as recorded",
           "[golden][matching]") {
-  check_against_trace(2);  // a search and a confirming search; every frame is the [slow] case
+  // A search and a confirming search, also under the sanitizers; every frame at every seed is
+  // the [slow] case.
+  check_against_trace(2, std::span(test::golden_seeds).first(1));
 }
 
 TEST_CASE("golden trace: every frame of every sequence at seeds 0-4 is as recorded",
           "[golden][matching][slow]") {
-  check_against_trace(0);
+  check_against_trace(0, test::golden_seeds);
 }
 
 TEST_CASE("golden trace: the real frames (NYU, SR305, the ASL development set) are as recorded",
