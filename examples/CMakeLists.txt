@@ -86,23 +86,23 @@ if(HANDPOSE_BUILD_TESTS)
   # fitted hand's gesture with the paper's set and with pointing, and the templates' alone.
   add_test(NAME evaluate_real_asl_dev
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
-                   --min-right 50 --require-hand
+                   --min-right 58 --require-hand
                    --json ${CMAKE_CURRENT_BINARY_DIR}/evaluate_real_asl_dev.json)
   add_test(NAME evaluate_real_asl_dev_pointing
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
-                   --gestures palm,fist,gun,pointing --min-right 66 --require-hand)
+                   --gestures palm,fist,gun,pointing --min-right 74 --require-hand)
   add_test(NAME evaluate_real_asl_dev_smaller_hand
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
                    --scale 0.9 --min-right 56 --require-hand)
   add_test(NAME evaluate_real_asl_dev_larger_hand
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
-                   --scale 1.1 --min-right 47 --require-hand)
-  # How steady the figure is: the set at depth scales 1-2% off (the mean of 68.25 on 2026-12-24,
-  # with the hand's parts asked for data outside the view; benchmarks/README.md, "How steady the
-  # ASL figure is").
+                   --scale 1.1 --min-right 55 --require-hand)
+  # How steady the figure is: the set at depth scales 1-2% off (the mean of 76.25 on 2026-12-25,
+  # with the hand's samples off the silhouette paying their gaps; benchmarks/README.md, "How
+  # steady the ASL figure is").
   add_test(NAME evaluate_real_asl_dev_band
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv
-                   --gestures palm,fist,gun,pointing --scale 0.98,0.99,1.01,1.02 --min-right 65
+                   --gestures palm,fist,gun,pointing --scale 0.98,0.99,1.01,1.02 --min-right 73
                    --require-hand)
   add_test(NAME evaluate_real_asl_dev_templates
            COMMAND evaluate_real ${HANDPOSE_REAL_DATA_DIR}/asl_kinect_dev/manifest.tsv

@@ -274,6 +274,42 @@ TEST_CASE("HandFitter with a view: a hand's part outside the image is asked to h
   CHECK(cropped.residuals.model_rms > 3.0 * whole.residuals.model_rms);
 }
 
+TEST_CASE("HandFitter with the frame's depth: a hand's part over the background pays its gap",
+          "[fitting]") {
+  // A fist's points, and a flat hand laid on them: its fingers reach out over the background,
+  // where the frame's depth holds nothing. Without the depth those samples' gaps are measured
+  // beyond the subsample's slack (sample_spacings), which a finger laid just off the points
+  // hides in; with it they are seen off the silhouette and pay beyond background_spacings.
+  const HandModel model;
+  const Eigen::Isometry3d T = handpose::synth::canonical_view(0.7);
+  const handpose::synth::DepthCamera cam = handpose::synth::DepthCamera{}.ideal();
+  const handpose::FitView v{cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height};
+  const Rendered r = render(model, HandPose::named("fist"), T);
+  const auto depth = handpose::DepthImage::of(r.points, v);
+  REQUIRE(depth.has_value());
+  const auto residuals = [&](const HandPose& pose, bool with_depth) {
+    handpose::HandFitParams p;
+    p.iterations = 1;
+    p.damping = 1e7;  // a vanishing step: the placement's own residuals, not a fit's
+    HandFitter fitter(model, p);
+    fitter.set_view(v);
+    if (with_depth)
+      fitter.set_depth(depth);
+    const HandFit fit = fitter.fit(r.points, r.indices, HandFitStart{pose, T, 1.0});
+    REQUIRE(fit.ok());
+    return fit.residuals;
+  };
+  const auto flat_blind = residuals(HandPose::named("palm"), false);
+  const auto flat_seen = residuals(HandPose::named("palm"), true);
+  CHECK(flat_seen.model_samples == flat_blind.model_samples);
+  CHECK(flat_seen.model_rms > 1.3 * flat_blind.model_rms);
+  CHECK(flat_seen.coverage < flat_blind.coverage);
+  // The truth's samples lie on its points: the depth costs them nothing.
+  const auto fist_seen = residuals(HandPose::named("fist"), true);
+  CHECK(fist_seen.coverage > 0.9);
+  CHECK(fist_seen.model_rms < 0.25 * flat_seen.model_rms);
+}
+
 TEST_CASE("DepthImage: an organised cloud's depth read in place, and bad images refused",
           "[fitting]") {
   // A 20 x 10 image, depth 1 m + u mm at pixel (u, v), none in row 5.
@@ -386,6 +422,7 @@ TEST_CASE("HandFitter: deterministic, within the limits, statuses and bad parame
   bad([](auto& p) { p.huber = std::nan(""); }, "huber");
   bad([](auto& p) { p.outlier = -1.0; }, "outlier");
   bad([](auto& p) { p.model_weight = -1.0; }, "model_weight");
+  bad([](auto& p) { p.background_spacings = -1.0; }, "background_spacings");
   bad([](auto& p) { p.min_scale = 1.1; }, "min_scale");
   bad([](auto& p) { p.max_scale = std::numeric_limits<double>::infinity(); }, "max_scale");
   bad([](auto& p) { p.search_keep = 0; }, "search_keep");

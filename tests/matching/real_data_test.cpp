@@ -143,12 +143,12 @@ TEST_CASE("the NYU frame with the camera's view: the forearm on the arm outside 
           "[matching][real][fit]") {
   // With the view the forearm is sampled; the hand's cluster holds no arm (it runs back to the
   // body), and the forearm's samples are measured against the frame's depth on their lines
-  // of sight too (HandFitter::set_depth). The fingertips meet the bar; the joints stay at the
-  // level reached, 26.0 mm (the bar, 25 mm, is a known gap: README). Without the frame's depth
-  // the fit shrank to scale 0.8: 32.9 and 45.9 mm.
+  // of sight too (HandFitter::set_depth), and the hand's samples off its silhouette pay their
+  // gaps (background_spacings: 17.4 and 26.0 mm without). Both meet the issue's bar. Without
+  // the frame's depth the fit shrank to scale 0.8: 32.9 and 45.9 mm.
   const auto [tips, joints] = nyu_errors(true);
   CHECK(tips < 0.020);
-  CHECK(joints < 0.027);
+  CHECK(joints < 0.025);
 }
 
 namespace {

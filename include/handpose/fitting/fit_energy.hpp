@@ -100,6 +100,8 @@ class FitEnergy {
     /// [m] a model sample's data: its nearest data point, or for the forearm the frame's own
     /// point on its line of sight where that is nearer (seen_at).
     Eigen::Vector3d target = Eigen::Vector3d::Zero();
+    /// A hand's sample off its silhouette in the frame's depth (background_spacings).
+    bool background = false;
   };
 
   /// The finite points of `cloud` at `indices` (every point when empty), every k-th up to
@@ -247,14 +249,17 @@ class FitEnergy {
     for (const Sample& s : samples_) {
       const std::size_t near = nearest_data(s.at);
       Eigen::Vector3d target = data_[near];
+      const std::optional<Eigen::Vector3d> seen = seen_at(s.at);
+      bool background = false;
       if (posed_.parts[s.part].forearm) {
-        const std::optional<Eigen::Vector3d> seen = seen_at(s.at);
         if (seen && seen->z() < s.at.z() - p_.hidden)
           continue;  // hidden by a surface in front: the camera cannot see it
         if (seen && (*seen - s.at).squaredNorm() < (target - s.at).squaredNorm())
           target = *seen;
+      } else {
+        background = depth_ && (!seen || seen->z() > s.at.z() + p_.hidden);
       }
-      pairs_.push_back(Correspondence{near, s.part, true, s.local, {}, target});
+      pairs_.push_back(Correspondence{near, s.part, true, s.local, {}, target, background});
     }
   }
 
@@ -268,6 +273,9 @@ class FitEnergy {
     const FitView& v = *view_;
     const double u = std::round(v.fx * m.x() / m.z() + v.cx);
     const double w = std::round(v.fy * m.y() / m.z() + v.cy);
+    const auto in_image = [](double x, int size) { return x >= 0.0 && x < size; };
+    if (!in_image(u, v.width) || !in_image(w, v.height))
+      return std::nullopt;  // no pixel (and no int of a projection far outside)
     const double z = depth_->at(static_cast<int>(u), static_cast<int>(w));
     if (!std::isfinite(z))
       return std::nullopt;
@@ -298,9 +306,10 @@ class FitEnergy {
 
   /// A correspondence's residual at the current placement, and its Jacobian row into `J`
   /// (when given): a data point's signed distance to its part (residual()), or a model
-  /// sample's distance to its data point beyond sample_spacings data spacings, the sample moving
-  /// with its part (the forearm's within arm_slack more counting nothing). `moved`: the
-  /// placement is not the one the pair was made at (a data point's contact is found again).
+  /// sample's distance to its data point beyond sample_spacings data spacings (off the hand's
+  /// silhouette, background_spacings), the sample moving with its part (the forearm's within
+  /// arm_slack more counting nothing). `moved`: the placement is not the one the pair was
+  /// made at (a data point's contact is found again).
   double linear_residual(const Correspondence& c, FitJacobianRow* J, bool moved = false) const {
     const detail::FitPart& part = posed_.parts[c.part];
     const Eigen::Vector3d& d = c.model ? c.target : data_[c.point];
@@ -321,8 +330,8 @@ class FitEnergy {
     const double n = gap.norm();
     contact.normal = n > 1e-12 ? Eigen::Vector3d(gap / n) : Eigen::Vector3d::UnitZ();
     // Within the data's own spacing a sample has data: the gap is measured beyond it.
-    const double r =
-        std::max(0.0, n - p_.sample_spacings * spacing_ - (part.forearm ? p_.arm_slack : 0.0));
+    const double spacings = c.background ? p_.background_spacings : p_.sample_spacings;
+    const double r = std::max(0.0, n - spacings * spacing_ - (part.forearm ? p_.arm_slack : 0.0));
     if (J != nullptr) {
       detail::distance_jacobian(posed_, part, contact, *J, false);
       if (r == 0.0)

@@ -51,10 +51,17 @@ struct HandFitParams {
   /// points used) from its nearest data point has data: only the gap beyond counts. The
   /// points are a subsample, so a surface point lies up to about two spacings from one.
   double sample_spacings = 2.5;
+  /// With the frame's depth (HandFitter::set_depth), a hand's model sample whose line of
+  /// sight meets no surface within `hidden` of it (the background behind, a hole, or outside
+  /// the image) lies off the hand's silhouette: its gap counts beyond this many spacings
+  /// instead of sample_spacings (the silhouette's edge lies about half a spacing from the
+  /// subsample's nearest point), so a part laid over no data cannot hide in the slack.
+  double background_spacings = 0.5;
   double arm_slack = 0.015;  ///< [m] how far inside the forearm's capsule the arm may lie
   double covered = 0.01;     ///< [m] a model sample with data this near counts as covered
   /// [m] with the frame's depth (HandFitter::set_depth), a forearm sample whose pixel holds a
-  /// surface more than this in front of it is hidden and not asked to have data.
+  /// surface more than this in front of it is hidden and not asked to have data; a hand's
+  /// sample whose pixel holds none within this of it is off the silhouette.
   double hidden = 0.02;
   double min_scale = 0.8;  ///< the global scale's bounds (1 = the model's dimensions)
   double max_scale = 1.25;
@@ -96,8 +103,9 @@ struct HandFitParams {
       bad("damping", "must be >= 0 and finite");
     if (!positive(huber) || !positive(outlier) || !positive(model_huber) || !positive(covered))
       bad("huber, outlier, model_huber and covered", "must be > 0 and finite");
-    if (!non_negative(arm_slack) || !non_negative(sample_spacings) || !non_negative(hidden))
-      bad("arm_slack, sample_spacings and hidden", "must be >= 0 and finite");
+    if (!non_negative(arm_slack) || !non_negative(sample_spacings) || !non_negative(hidden) ||
+        !non_negative(background_spacings))
+      bad("arm_slack, sample_spacings, background_spacings and hidden", "must be >= 0 and finite");
     if (!non_negative(model_weight) || !non_negative(temporal_angles) ||
         !non_negative(temporal_scale) || !non_negative(dip_coupling))
       bad("model_weight, temporal_angles, temporal_scale and dip_coupling",
