@@ -95,7 +95,8 @@ class FitEnergy {
     std::size_t point = 0, part = 0;
     bool model = false;
     Eigen::Vector3d local = Eigen::Vector3d::Zero();  ///< a model sample's part coordinates
-    /// A data point's contact with its part, at the placement the pair was made at.
+    /// A data point's contact with its part, at the placement the pair was made at (a model
+    /// sample's: its point on the part there, the anchor).
     detail::PartContact contact;
     /// [m] a model sample's data: its nearest data point, or for the forearm the frame's own
     /// point on its line of sight where that is nearer (seen_at).
@@ -185,9 +186,14 @@ class FitEnergy {
       const Eigen::Vector3d& q) const {
     std::pair<std::size_t, detail::PartContact> best{0, {}};
     for (std::size_t k = 0; k < posed_.parts.size(); ++k) {
-      // The distance to a part is at least the distance to its sphere.
+      // The distance to a part is at least the distance to its sphere (first told from the
+      // squares, with a margin that leaves every doubtful case to the exact test).
       const detail::FitPart& part = posed_.parts[k];
-      if ((q - part.centre).norm() - part.bound >= best.second.distance)
+      const double reach = part.bound + best.second.distance;
+      const double d2 = (q - part.centre).squaredNorm();
+      if (reach > 0.0 && d2 > reach * reach * (1.0 + 1e-9))
+        continue;
+      if (std::sqrt(d2) - part.bound >= best.second.distance)
         continue;
       const detail::PartContact c = detail::contact(part, posed_, q);
       if (c.distance < best.second.distance)
@@ -230,8 +236,9 @@ class FitEnergy {
       constexpr double flank = std::numbers::pi / 3;
       for (const double u :
            c.forearm ? std::span<const double>(along_arm) : std::span<const double>(along)) {
+        const double towards_camera = detail::capsule_angle(c, u, Eigen::Vector3d::Zero());
         for (const double turn : {0.0, flank, -flank})
-          add(detail::capsule_local(c, u, Eigen::Vector3d::Zero(), turn));
+          add(detail::capsule_local(u, towards_camera + turn));
       }
     }
   }
@@ -259,7 +266,9 @@ class FitEnergy {
       } else {
         background = depth_ && (!seen || seen->z() > s.at.z() + p_.hidden);
       }
-      pairs_.push_back(Correspondence{near, s.part, true, s.local, {}, target, background});
+      detail::PartContact at;
+      at.anchor = s.at;
+      pairs_.push_back(Correspondence{near, s.part, true, s.local, at, target, background});
     }
   }
 
@@ -309,34 +318,33 @@ class FitEnergy {
   /// sample's distance to its data point beyond sample_spacings data spacings (off the hand's
   /// silhouette, background_spacings), the sample moving with its part (the forearm's within
   /// arm_slack more counting nothing). `moved`: the placement is not the one the pair was
-  /// made at (a data point's contact is found again).
-  double linear_residual(const Correspondence& c, FitJacobianRow* J, bool moved = false) const {
+  /// made at (a data point's contact is found again). `rigid`: the row's global columns only.
+  double linear_residual(const Correspondence& c, FitJacobianRow* J, bool moved = false,
+                         bool rigid = false) const {
     const detail::FitPart& part = posed_.parts[c.part];
     const Eigen::Vector3d& d = c.model ? c.target : data_[c.point];
     if (!c.model) {
       // The pair's own contact, unless the hand moved since it was made.
       const detail::PartContact contact = moved ? detail::contact(part, posed_, d) : c.contact;
       const double r = residual(part, contact.distance);
-      if (J != nullptr) {
-        detail::distance_jacobian(posed_, part, contact, *J);
-        if (r == 0.0)
-          J->setZero();
-      }
+      if (J != nullptr && r == 0.0)
+        J->setZero();
+      else if (J != nullptr)
+        detail::distance_jacobian(posed_, part, contact, *J, true, !rigid);
       return r;
     }
     detail::PartContact contact;
-    contact.anchor = detail::part_point(part, posed_, c.local);
+    contact.anchor = moved ? detail::part_point(part, posed_, c.local) : c.contact.anchor;
     const Eigen::Vector3d gap = d - contact.anchor;
     const double n = gap.norm();
     contact.normal = n > 1e-12 ? Eigen::Vector3d(gap / n) : Eigen::Vector3d::UnitZ();
     // Within the data's own spacing a sample has data: the gap is measured beyond it.
     const double spacings = c.background ? p_.background_spacings : p_.sample_spacings;
     const double r = std::max(0.0, n - spacings * spacing_ - (part.forearm ? p_.arm_slack : 0.0));
-    if (J != nullptr) {
-      detail::distance_jacobian(posed_, part, contact, *J, false);
-      if (r == 0.0)
-        J->setZero();
-    }
+    if (J != nullptr && r == 0.0)
+      J->setZero();
+    else if (J != nullptr)
+      detail::distance_jacobian(posed_, part, contact, *J, false, !rigid);
     return r;
   }
 
@@ -354,10 +362,10 @@ class FitEnergy {
     return a <= delta ? 1.0 : delta / a;
   }
 
-  /// Each correspondence's residual, weight and Jacobian row, handed to `take`; also counts
-  /// what the residuals report (into stats_).
+  /// Each correspondence's residual, weight and Jacobian row (with `rigid`, its global
+  /// columns only), handed to `take`; also counts what the residuals report (into stats_).
   template <class Take>
-  void accumulate(Take&& take) {
+  void accumulate(Take&& take, bool rigid = false) {
     correspond();
     std::size_t n_data = 0, n_model = 0;
     for (const Correspondence& c : pairs_)
@@ -369,7 +377,7 @@ class FitEnergy {
     std::size_t covered = 0, arm_samples = 0, arm_covered = 0;
     FitJacobianRow J;
     for (const Correspondence& c : pairs_) {
-      const double r = linear_residual(c, &J);
+      const double r = linear_residual(c, &J, false, rigid);
       if (c.model) {
         const bool near = std::abs(r) < p_.covered;
         covered += near ? 1 : 0;
@@ -410,6 +418,8 @@ class FitEnergy {
     // in ascending order, into the lower triangle (the solver's LDLT reads no other).
     std::array<int, 7 + 7> cols{0, 1, 2, 3, 4, 5, 6};
     const auto take = [&](double r, double w, const FitJacobianRow& J, int bone) {
+      if (r == 0.0)
+        return;  // a row of zeros (linear_residual) adds nothing
       const BoneDofs dofs = rigid ? BoneDofs{} : bone_dofs(bone);
       const int n = 7 + dofs.count;
       for (int k = 0; k < dofs.count; ++k)
@@ -426,7 +436,7 @@ class FitEnergy {
       }
       energy += w * r * r;
     };
-    accumulate(take);
+    accumulate(take, rigid);
     // Points the model cannot explain count as if at the outlier distance.
     if (!data_.empty())
       energy += (1.0 - stats_.inlier_share) * p_.outlier * p_.outlier;

@@ -250,7 +250,7 @@ class IcpTarget {
 
   static constexpr std::size_t parallel_min_points = 2048;
   // The grid's search rings before a far query goes to the kd-tree, by FarQueries.
-  static constexpr int grid_ring = 4, tree_ring = 1;
+  static constexpr int grid_ring = 4, tree_ring = 2;
 
   const KdTree<Data>* tree_;
   detail::NnGrid grid_;
