@@ -48,10 +48,9 @@ struct FitPart {
   /// A sphere holding the part (centre, radius [m]): what lies farther from it cannot touch it.
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   double bound = 0.0;
-  /// A capsule's frame (set by PosedHand::place): its unit axis a -> b, and `ref` made
-  /// perpendicular to it and its turn a quarter round the axis, both unit.
-  Eigen::Vector3d along = Eigen::Vector3d::UnitZ(), across = Eigen::Vector3d::UnitX(),
-                  across2 = Eigen::Vector3d::UnitY();
+  /// A capsule's frame across its axis (set by PosedHand::place): `ref` made perpendicular
+  /// to the axis a -> b, and that turned a quarter round the axis, both unit.
+  Eigen::Vector3d across = Eigen::Vector3d::UnitX(), across2 = Eigen::Vector3d::UnitY();
   /// The other parts that may hide a point of this one from the camera (bit i: part i), or
   /// every bit when the parts are too many to tell (PosedHand::place).
   std::uint64_t hiders = ~std::uint64_t{0};
@@ -137,9 +136,9 @@ struct PosedHand {
       const int d = bone_reference_dof(h.bone);
       f.ref = d < 0 ? Eigen::Vector3d(R.col(0)) : axis[static_cast<std::size_t>(d)];
       if (!f.box) {
-        f.along = (f.b - f.a).normalized();
-        f.across = (f.ref - f.along * f.along.dot(f.ref)).normalized();
-        f.across2 = f.along.cross(f.across);
+        const Eigen::Vector3d along = (f.b - f.a).normalized();
+        f.across = (f.ref - along * along.dot(f.ref)).normalized();
+        f.across2 = along.cross(f.across);
       }
       parts.push_back(f);
     }
