@@ -135,3 +135,40 @@ TEST_CASE("stochastic ICP bad input", "[stochastic][edge]") {
   CHECK_THROWS_WITH(handpose::stochastic_icp(t.model, tree, {.max_correspondence_distance = -1.0}),
                     Contains("max_correspondence_distance"));
 }
+
+TEST_CASE("a batch of stochastic ICP searches gives each model its own search's result",
+          "[stochastic][determinism][threads]") {
+  const Trial t = trial(11, 60 * deg, 1200, 6000);
+  const KdTree tree(t.data);
+  const handpose::IcpTarget target(tree);
+  // Three models on one target, each with its own parameters: the whole model, every other
+  // point under screening, and a model too small to search (it fails alone, not the batch).
+  const auto whole = handpose::IcpModel::from(t.model);
+  const auto half = whole.every(2);
+  const auto tiny =
+      handpose::IcpModel::from(std::vector<Eigen::Vector3f>(t.model.begin(), t.model.begin() + 2));
+  const std::vector<const handpose::IcpModel*> models{&whole, &half, &tiny};
+  const std::vector<StochasticIcpParams> params{
+      {.restarts = 20, .seed = 4},
+      {.restarts = 20, .seed = 5, .keep_restarts = 6, .screen_iterations = 3},
+      {.restarts = 20, .seed = 6}};
+  for (const int threads : {1, 2}) {
+    const auto batch = handpose::detail::stochastic_icp_each(
+        std::span<const handpose::IcpModel* const>(models), target,
+        std::span<const StochasticIcpParams>(params), nullptr, threads);
+    REQUIRE(batch.size() == 3);
+    for (std::size_t i = 0; i < models.size(); ++i) {
+      const auto alone = handpose::stochastic_icp(*models[i], target, params[i]);
+      CHECK(batch[i].status == alone.status);
+      CHECK(batch[i].T_target_source.matrix() == alone.T_target_source.matrix());
+      CHECK(batch[i].best_restart == alone.best_restart);
+      CHECK((batch[i].rmse == alone.rmse || (!batch[i].ok() && !alone.ok())));
+    }
+    CHECK(recovered(batch[0], t));
+    CHECK(batch[2].status == Status::too_few_points);
+  }
+  CHECK_THROWS_WITH(handpose::detail::stochastic_icp_each(
+                        std::span<const handpose::IcpModel* const>(models), target,
+                        std::span<const StochasticIcpParams>(params).first(2), nullptr, 1),
+                    Contains("one StochasticIcpParams per model"));
+}

@@ -134,10 +134,9 @@ class Searcher {
   /// Template tpl on cluster k by a stochastic search around `prior`.
   [[nodiscard]] Candidate search_around(std::size_t tpl, int k,
                                         const Eigen::Isometry3d& prior) const {
-    StochasticIcpParams sp = search_params(tpl, 1);
-    sp.max_rotation = p_.around_rotation;
-    sp.translation_sigma = std::min(sp.translation_sigma, p_.around_translation_sigma);
-    return polished(tpl, k, stochastic_icp(scorer_[tpl].model, *clusters_.at(k).target, sp, prior));
+    return polished(
+        tpl, k,
+        stochastic_icp(scorer_[tpl].model, *clusters_.at(k).target, around_params(tpl), prior));
   }
 
   /// `track` of every template of `tpls`.
@@ -152,20 +151,46 @@ class Searcher {
                                         const Eigen::Isometry3d& from, Pick&& run) const {
     return each(tpls, [&](std::size_t t) { return run(t) ? track(t, k, from) : not_run(t, from); });
   }
-  /// `search` of every template of `tpls`.
+  /// `search` of every template of `tpls` (their restarts share the threads).
   [[nodiscard]] CandidateSet search_all(std::span<const std::size_t> tpls, int k) const {
-    return each(tpls, [&](std::size_t t) { return search(t, k); });
+    return search_each(tpls, k, nullptr);
   }
-  /// `search_around` of every template of `tpls`.
+  /// `search_around` of every template of `tpls` (their restarts share the threads).
   [[nodiscard]] CandidateSet search_all_around(std::span<const std::size_t> tpls, int k,
                                                const Eigen::Isometry3d& prior) const {
-    return each(tpls, [&](std::size_t t) { return search_around(t, k, prior); });
+    return search_each(tpls, k, &prior);
   }
 
   [[nodiscard]] const TemplateScorer& scorer() const noexcept { return scorer_; }
   [[nodiscard]] const FrameClusters& clusters() const noexcept { return clusters_; }
 
  private:
+  // search() or, with a prior, search_around() of every template of tpls, as one batch.
+  [[nodiscard]] CandidateSet search_each(std::span<const std::size_t> tpls, int k,
+                                         const Eigen::Isometry3d* prior) const {
+    std::vector<const IcpModel*> models;
+    std::vector<StochasticIcpParams> params;
+    for (const std::size_t t : tpls) {
+      models.push_back(&scorer_[t].model);
+      params.push_back(prior ? around_params(t) : search_params(t, 0));
+    }
+    const std::vector<IcpResult> rs = detail::stochastic_icp_each(
+        std::span<const IcpModel* const>(models), *clusters_.at(k).target,
+        std::span<const StochasticIcpParams>(params), prior, run_.num_threads);
+    std::vector<Candidate> cs;
+    cs.reserve(tpls.size());
+    for (std::size_t i = 0; i < tpls.size(); ++i)
+      cs.push_back(polished(tpls[i], k, rs[i]));
+    return CandidateSet(std::move(cs));
+  }
+
+  [[nodiscard]] StochasticIcpParams around_params(std::size_t tpl) const {
+    StochasticIcpParams sp = search_params(tpl, 1);
+    sp.max_rotation = p_.around_rotation;
+    sp.translation_sigma = std::min(sp.translation_sigma, p_.around_translation_sigma);
+    return sp;
+  }
+
   [[nodiscard]] StochasticIcpParams search_params(std::size_t tpl, std::uint64_t salt) const {
     StochasticIcpParams sp = p_.stochastic;
     sp.seed = search_seed(run_.seed, run_.frame, tpl, salt);

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <span>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -144,88 +145,169 @@ namespace detail {
   return {best, best_score};
 }
 
-/// Screening (beyond the paper): of the screened restarts, only the keep_restarts with the
-/// lowest scores run the rest of their restart_iterations; the others are dropped. Decided
-/// after all restarts are screened, so the choice does not depend on the thread count.
+/// One model's stochastic ICP, split into the steps a batch of models runs in parallel
+/// (stochastic_icp_each): the restarts, each on its own; under screening, the rest of the kept
+/// restarts; the refinement of the best. Each step writes only its own result, so the outcome
+/// does not depend on which thread runs which step, nor in what order.
 template <point_cloud Data>
-void finish_kept_restarts(const IcpModel& model, const IcpTarget<Data>& target,
-                          const StochasticIcpParams& params, int screened_iterations,
-                          std::vector<IcpResult>& results) {
-  const std::size_t restarts = results.size();
-  std::vector<std::size_t> order(restarts);
-  for (std::size_t r = 0; r < restarts; ++r)
-    order[r] = r;
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return restart_score(results[a], params.max_correspondence_distance) <
-           restart_score(results[b], params.max_correspondence_distance);
+class StochasticSearch {
+ public:
+  /// Validates `params`; a model or target of fewer than 3 points has no restarts to run.
+  StochasticSearch(const IcpModel& full, const IcpTarget<Data>& target,
+                   const StochasticIcpParams& params, const Eigen::Isometry3d* prior)
+      : full_(&full), target_(&target), p_(params) {
+    p_.validate();
+    failed_.skipped_nonfinite = full.skipped_nonfinite;
+    if (full.local.size() < 3 || target.tree().indexed_count() < 3)
+      return;
+    const std::size_t cap = p_.restart_model_points;
+    const std::size_t stride =
+        cap > 0 && full.local.size() > cap ? (full.local.size() + cap - 1) / cap : 1;
+    if (stride > 1)
+      coarse_ = full.every(stride);
+    use_coarse_ = stride > 1;
+    // Centre of the restarts: the model's centroid placed on the data's centroid (no prior)
+    // or where the prior puts it; rotations are drawn about that centroid.
+    R0_ = prior ? Eigen::Matrix3d(prior->linear()) : Eigen::Matrix3d(Eigen::Matrix3d::Identity());
+    c0_ = prior ? Eigen::Vector3d(*prior * full.centroid) : target.data_centroid();
+    results_.resize(static_cast<std::size_t>(p_.restarts));
+    // Every restart first runs screen_iterations when screening keeps only some of them.
+    screening_ = p_.keep_restarts > 0 && static_cast<std::size_t>(p_.keep_restarts) < restarts() &&
+                 p_.screen_iterations < p_.restart_iterations;
+    first_iterations_ = screening_ ? p_.screen_iterations : p_.restart_iterations;
+  }
+
+  /// Restarts to run; 0 when the search failed before any.
+  [[nodiscard]] std::size_t restarts() const noexcept { return results_.size(); }
+
+  /// Restart r from its drawn pose (the screening's first iterations only, under screening).
+  void restart(std::size_t r, IcpWorkspace& ws) {
+    const Eigen::Isometry3d T0 = restart_start(p_, r, R0_, c0_, full_->centroid);
+    results_[r] =
+        target_->align(restart_model(), T0, p_.icp_params(first_iterations_), ws, FarQueries::tree);
+  }
+
+  /// After every restart: under screening, ranks them and drops all but the keep_restarts
+  /// closest to the data (decided on all of them, so the thread count cannot change it).
+  /// @return how many restarts go on with resume(); 0 without screening.
+  std::size_t screen() {
+    if (!screening_)
+      return 0;
+    order_.resize(restarts());
+    for (std::size_t r = 0; r < restarts(); ++r)
+      order_[r] = r;
+    std::stable_sort(order_.begin(), order_.end(), [&](std::size_t a, std::size_t b) {
+      return restart_score(results_[a], p_.max_correspondence_distance) <
+             restart_score(results_[b], p_.max_correspondence_distance);
+    });
+    const auto kept = static_cast<std::size_t>(p_.keep_restarts);
+    for (std::size_t k = kept; k < restarts(); ++k)
+      results_[order_[k]].status = Status::too_few_points;  // dropped: never selected
+    return kept;
+  }
+
+  /// The k-th kept restart runs the rest of its restart_iterations.
+  void resume(std::size_t k, IcpWorkspace& ws) {
+    IcpResult& r = results_[order_[k]];
+    if (r.status != Status::ok)
+      return;
+    r = target_->align(restart_model(), r.T_target_source,
+                       p_.icp_params(p_.restart_iterations - first_iterations_), ws,
+                       FarQueries::tree);
+  }
+
+  /// The best restart refined on every model point, its ICP's passes on num_threads.
+  [[nodiscard]] IcpResult refine(int num_threads) const {
+    if (restarts() == 0)
+      return failed_;
+    const auto [best, best_score] = best_restart(results_, p_.max_correspondence_distance);
+    if (!std::isfinite(best_score)) {
+      IcpResult failed = failed_;
+      failed.status = results_[0].status;
+      return failed;
+    }
+    IcpParams refine = p_.icp_params(p_.refine_iterations);
+    refine.num_threads = num_threads;
+    IcpWorkspace ws;
+    IcpResult out =
+        target_->align(*full_, results_[best].T_target_source, refine, ws, FarQueries::tree);
+    out.best_restart = static_cast<int>(best);
+    return out;
+  }
+
+ private:
+  [[nodiscard]] const IcpModel& restart_model() const { return use_coarse_ ? coarse_ : *full_; }
+
+  const IcpModel* full_;
+  const IcpTarget<Data>* target_;
+  StochasticIcpParams p_;
+  IcpResult failed_;
+  IcpModel coarse_;  // the restarts' subsample, when use_coarse_
+  bool use_coarse_ = false;
+  Eigen::Matrix3d R0_ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d c0_ = Eigen::Vector3d::Zero();
+  bool screening_ = false;
+  int first_iterations_ = 0;
+  std::vector<IcpResult> results_;
+  std::vector<std::size_t> order_;  // restarts by score, under screening
+};
+
+/// Calls step(searches[i], k, workspace) for k < count(i) of every search i, as one parallel
+/// loop: a worker done with one search's steps goes on with the next search's.
+template <class Search, class Count, class Step>
+void for_each_step(std::vector<Search>& searches, const Count& count, int num_threads,
+                   const Step& step) {
+  std::vector<std::size_t> first(searches.size() + 1, 0);  // search i's steps start here
+  for (std::size_t i = 0; i < searches.size(); ++i)
+    first[i + 1] = first[i] + count(i);
+  for_each_block(first.back(), 1, num_threads, [&](std::size_t j, std::size_t, std::size_t) {
+    const auto i =
+        static_cast<std::size_t>(std::upper_bound(first.begin(), first.end(), j) - first.begin()) -
+        1;
+    IcpWorkspace ws;
+    step(searches[i], j - first[i], ws);
   });
-  const auto kept = static_cast<std::size_t>(params.keep_restarts);
-  for (std::size_t k = kept; k < restarts; ++k)
-    results[order[k]].status = Status::too_few_points;  // dropped: never selected
-  const IcpParams rest = params.icp_params(params.restart_iterations - screened_iterations);
-  for_each_block(
-      kept, 1, params.num_threads, [&](std::size_t first, std::size_t last, std::size_t) {
-        IcpWorkspace ws;
-        for (std::size_t k = first; k < last; ++k) {
-          const std::size_t r = order[k];
-          if (results[r].status != Status::ok)
-            continue;
-          results[r] = target.align(model, results[r].T_target_source, rest, ws, FarQueries::tree);
-        }
-      });
+}
+
+/// stochastic_icp() of every models[i] with params[i] on one target (around `prior` if not
+/// null): every model's restarts share one parallel loop of num_threads, and so do the
+/// refinements, so the threads do not wait at each model's end. results[i] is exactly what
+/// stochastic_icp(*models[i], target, params[i]) returns.
+template <point_cloud Data>
+[[nodiscard]] std::vector<IcpResult> stochastic_icp_each(
+    std::span<const IcpModel* const> models, const IcpTarget<Data>& target,
+    std::span<const StochasticIcpParams> params, const Eigen::Isometry3d* prior, int num_threads) {
+  if (models.size() != params.size())
+    throw std::invalid_argument("stochastic_icp_each: one StochasticIcpParams per model");
+  std::vector<StochasticSearch<Data>> searches;
+  searches.reserve(models.size());
+  for (std::size_t i = 0; i < models.size(); ++i)
+    searches.emplace_back(*models[i], target, params[i], prior);
+  for_each_step(
+      searches, [&](std::size_t i) { return searches[i].restarts(); }, num_threads,
+      [](auto& s, std::size_t r, IcpWorkspace& ws) { s.restart(r, ws); });
+  std::vector<std::size_t> kept(searches.size());
+  for (std::size_t i = 0; i < searches.size(); ++i)
+    kept[i] = searches[i].screen();
+  for_each_step(
+      searches, [&](std::size_t i) { return kept[i]; }, num_threads,
+      [](auto& s, std::size_t k, IcpWorkspace& ws) { s.resume(k, ws); });
+  std::vector<IcpResult> out(searches.size());
+  if (searches.size() == 1) {
+    out[0] = searches[0].refine(num_threads);  // one model: its ICP's passes in parallel
+    return out;
+  }
+  for_each_block(searches.size(), 1, num_threads,
+                 [&](std::size_t i, std::size_t, std::size_t) { out[i] = searches[i].refine(1); });
+  return out;
 }
 
 template <point_cloud Data>
 IcpResult stochastic_icp_impl(const IcpModel& full, const IcpTarget<Data>& target,
                               const StochasticIcpParams& params, const Eigen::Isometry3d* prior) {
-  params.validate();
-  IcpResult failed;
-  failed.skipped_nonfinite = full.skipped_nonfinite;
-  if (full.local.size() < 3 || target.tree().indexed_count() < 3)
-    return failed;
-
-  const std::size_t cap = params.restart_model_points;
-  const std::size_t stride =
-      cap > 0 && full.local.size() > cap ? (full.local.size() + cap - 1) / cap : 1;
-  const IcpModel coarse = stride > 1 ? full.every(stride) : IcpModel{};
-  const IcpModel& restart_model = stride > 1 ? coarse : full;
-
-  // Centre of the restarts: the model's centroid placed on the data's centroid (no prior) or
-  // where the prior puts it; rotations are drawn about that centroid.
-  const Eigen::Matrix3d R0 =
-      prior ? Eigen::Matrix3d(prior->linear()) : Eigen::Matrix3d(Eigen::Matrix3d::Identity());
-  const Eigen::Vector3d c0 =
-      prior ? Eigen::Vector3d(*prior * full.centroid) : target.data_centroid();
-
-  const auto restarts = static_cast<std::size_t>(params.restarts);
-  std::vector<IcpResult> results(restarts);
-  // Every restart first runs screen_iterations when screening keeps only some of them.
-  const bool screening = params.keep_restarts > 0 &&
-                         static_cast<std::size_t>(params.keep_restarts) < restarts &&
-                         params.screen_iterations < params.restart_iterations;
-  const int first_iterations = screening ? params.screen_iterations : params.restart_iterations;
-  const IcpParams first_params = params.icp_params(first_iterations);
-  for_each_block(
-      restarts, 1, params.num_threads, [&](std::size_t first, std::size_t last, std::size_t) {
-        IcpWorkspace ws;
-        for (std::size_t r = first; r < last; ++r) {
-          const Eigen::Isometry3d T0 = restart_start(params, r, R0, c0, full.centroid);
-          results[r] = target.align(restart_model, T0, first_params, ws, FarQueries::tree);
-        }
-      });
-  if (screening)
-    finish_kept_restarts(restart_model, target, params, first_iterations, results);
-  const auto [best, best_score] = best_restart(results, params.max_correspondence_distance);
-  if (!std::isfinite(best_score)) {
-    failed.status = results[0].status;
-    return failed;
-  }
-  IcpParams refine = params.icp_params(params.refine_iterations);
-  refine.num_threads = params.num_threads;
-  IcpWorkspace ws;
-  IcpResult out = target.align(full, results[best].T_target_source, refine, ws, FarQueries::tree);
-  out.best_restart = static_cast<int>(best);
-  return out;
+  const IcpModel* model = &full;
+  return stochastic_icp_each<Data>(std::span(&model, 1), target, std::span(&params, 1), prior,
+                                   params.num_threads)[0];
 }
 
 template <point_cloud Model, point_cloud Data>
