@@ -62,64 +62,11 @@ class NnGrid : public NnGridLayout {
   /// kd-tree index exists anyway, larger when asking it would mean building it.
   Outcome nearest_within(const Query& q, float& best_d2, Point& best,
                          int seed_ring = max_seed_ring) const {
-    if (by_block_.ids.empty())
-      return Outcome::found;
-    // The nearest corner and how far the query sits from it (<= c/2 inside the grid).
-    const int kx = floor_int(q.x * inv_cell_ + 0.5f);
-    const int ky = floor_int(q.y * inv_cell_ + 0.5f);
-    const int kz = floor_int(q.z * inv_cell_ + 0.5f);
-    const bool inside =
-        kx >= 0 && ky >= 0 && kz >= 0 && kx < corners_[0] && ky < corners_[1] && kz < corners_[2];
-    if (inside) {
-      // Scan the nearest corner's block first: it often holds a point within its reach even
-      // when the bound passed in is loose, and then the answer is exact at once.
-      const float off = std::max({std::abs(q.x - static_cast<float>(kx) * cell_),
-                                  std::abs(q.y - static_cast<float>(ky) * cell_),
-                                  std::abs(q.z - static_cast<float>(kz) * cell_)});
-      const float reach = cell_ - off;  // the block holds every point within `reach` of q
-      const std::size_t c = corner_index(kx, ky, kz);
-      scan<2>(by_block_, q, start_[c], start_[c + 1], best_d2, best);
-      if (best_d2 <= reach * reach)
-        return Outcome::found;
-      // Just beyond the block's reach (the usual miss): the rows of cells the ball around
-      // the best so far touches, leaving out the block's own cells.
-      if (scan_cells(q, best_d2, best, kx, ky, kz))
-        return Outcome::found;
-    }
-    // A wider bound: the blocks of even corners tile space (corner 2b covers cells 2b-1, 2b).
-    const int hx = block_of(q.x);
-    const int hy = block_of(q.y);
-    const int hz = block_of(q.z);
-    const float r = std::sqrt(best_d2);
-    const int span = 2 * std::min(max_ring, 2 * seed_ring);
-    if (std::isfinite(r) && block_of(q.x + r) - block_of(q.x - r) <= span &&
-        block_of(q.y + r) - block_of(q.y - r) <= span &&
-        block_of(q.z + r) - block_of(q.z - r) <= span) {
-      scan_blocks(q, block_of(q.x - r), block_of(q.x + r), block_of(q.y - r), block_of(q.y + r),
-                  block_of(q.z - r), block_of(q.z + r), best_d2, best);
-      return Outcome::found;
-    }
-    // No candidate, or a loose one: grow a cube of blocks around the query's block until the
-    // best point found lies inside the ball the cube contains (a cube of radius R blocks holds
-    // the ball of radius (2R - 1) c around the query); the loose bound still prunes. A query
-    // farther than that from every point's bounding box goes to the kd-tree at once.
-    const float widest = static_cast<float>(2 * seed_ring - 1) * cell_;
-    const auto outside = [](float v, float hi) { return v < 0.0f ? -v : (v > hi ? v - hi : 0.0f); };
-    const float ox = outside(q.x, extent_[0]);
-    const float oy = outside(q.y, extent_[1]);
-    const float oz = outside(q.z, extent_[2]);
-    if (ox * ox + oy * oy + oz * oz > widest * widest)
-      return Outcome::too_wide;
-    int inner = -1;  // the cube already scanned: radius `inner` blocks (none yet)
-    for (int R = 1; R <= seed_ring; R *= 2) {
-      scan_blocks(q, hx - R, hx + R, hy - R, hy + R, hz - R, hz + R, best_d2, best, hx, hy, hz,
-                  inner);
-      inner = R;
-      const float covered = static_cast<float>(2 * R - 1) * cell_;
-      if (best_d2 <= covered * covered)
-        return Outcome::found;
-    }
-    return Outcome::too_wide;
+#if HANDPOSE_NN_GRID_DISPATCH
+    if (wide_)
+      return search_avx2(q, best_d2, best, seed_ring);
+#endif
+    return search<simd_lanes>(q, best_d2, best, seed_ring);
   }
 
  private:
@@ -138,9 +85,84 @@ class NnGrid : public NnGridLayout {
   static constexpr int simd_lanes = 4;
 #endif
 
+#if HANDPOSE_NN_GRID_DISPATCH
+  // The whole search compiled for AVX2, its scans inlined (flatten): chosen at run time, the
+  // library itself being built for the baseline ISA.
+  [[gnu::target("avx2"), gnu::noinline, gnu::flatten]] Outcome search_avx2(const Query& q,
+                                                                           float& best_d2,
+                                                                           Point& best,
+                                                                           int seed_ring) const {
+    return search<8>(q, best_d2, best, seed_ring);
+  }
+#endif
+
+  // nearest_within() with scans of W float lanes.
+  template <int W>
+  Outcome search(const Query& q, float& best_d2, Point& best, int seed_ring) const {
+    if (by_block_.ids.empty())
+      return Outcome::found;
+    // The nearest corner and how far the query sits from it (<= c/2 inside the grid).
+    const int kx = floor_int(q.x * inv_cell_ + 0.5f);
+    const int ky = floor_int(q.y * inv_cell_ + 0.5f);
+    const int kz = floor_int(q.z * inv_cell_ + 0.5f);
+    const bool inside =
+        kx >= 0 && ky >= 0 && kz >= 0 && kx < corners_[0] && ky < corners_[1] && kz < corners_[2];
+    if (inside) {
+      // Scan the nearest corner's block first: it often holds a point within its reach even
+      // when the bound passed in is loose, and then the answer is exact at once.
+      const float off = std::max({std::abs(q.x - static_cast<float>(kx) * cell_),
+                                  std::abs(q.y - static_cast<float>(ky) * cell_),
+                                  std::abs(q.z - static_cast<float>(kz) * cell_)});
+      const float reach = cell_ - off;  // the block holds every point within `reach` of q
+      const std::size_t c = corner_index(kx, ky, kz);
+      scan<W, 2>(by_block_, q, start_[c], start_[c + 1], best_d2, best);
+      if (best_d2 <= reach * reach)
+        return Outcome::found;
+      // Just beyond the block's reach (the usual miss): the rows of cells the ball around
+      // the best so far touches, leaving out the block's own cells.
+      if (scan_cells<W>(q, best_d2, best, kx, ky, kz))
+        return Outcome::found;
+    }
+    // A wider bound: the blocks of even corners tile space (corner 2b covers cells 2b-1, 2b).
+    const int hx = block_of(q.x);
+    const int hy = block_of(q.y);
+    const int hz = block_of(q.z);
+    const float r = std::sqrt(best_d2);
+    const int span = 2 * std::min(max_ring, 2 * seed_ring);
+    if (std::isfinite(r) && block_of(q.x + r) - block_of(q.x - r) <= span &&
+        block_of(q.y + r) - block_of(q.y - r) <= span &&
+        block_of(q.z + r) - block_of(q.z - r) <= span) {
+      scan_blocks<W>(q, block_of(q.x - r), block_of(q.x + r), block_of(q.y - r), block_of(q.y + r),
+                     block_of(q.z - r), block_of(q.z + r), best_d2, best);
+      return Outcome::found;
+    }
+    // No candidate, or a loose one: grow a cube of blocks around the query's block until the
+    // best point found lies inside the ball the cube contains (a cube of radius R blocks holds
+    // the ball of radius (2R - 1) c around the query); the loose bound still prunes. A query
+    // farther than that from every point's bounding box goes to the kd-tree at once.
+    const float widest = static_cast<float>(2 * seed_ring - 1) * cell_;
+    const auto outside = [](float v, float hi) { return v < 0.0f ? -v : (v > hi ? v - hi : 0.0f); };
+    const float ox = outside(q.x, extent_[0]);
+    const float oy = outside(q.y, extent_[1]);
+    const float oz = outside(q.z, extent_[2]);
+    if (ox * ox + oy * oy + oz * oz > widest * widest)
+      return Outcome::too_wide;
+    int inner = -1;  // the cube already scanned: radius `inner` blocks (none yet)
+    for (int R = 1; R <= seed_ring; R *= 2) {
+      scan_blocks<W>(q, hx - R, hx + R, hy - R, hy + R, hz - R, hz + R, best_d2, best, hx, hy, hz,
+                     inner);
+      inner = R;
+      const float covered = static_cast<float>(2 * R - 1) * cell_;
+      if (best_d2 <= covered * covered)
+        return Outcome::found;
+    }
+    return Outcome::too_wide;
+  }
+
   // Scans the blocks in [x0, x1] x [y0, y1] x [z0, z1] (clipped to the grid) that can hold a
   // point closer than the current best, leaving out the cube of radius `skip` blocks around
   // block (cx, cy, cz) when skip >= 0 (already scanned by a smaller cube).
+  template <int W>
   void scan_blocks(const Query& q, int x0, int x1, int y0, int y1, int z0, int z1, float& best_d2,
                    Point& best, int cx = 0, int cy = 0, int cz = 0, int skip = -1) const {
     x0 = std::max(x0, 0);
@@ -168,7 +190,7 @@ class NnGrid : public NnGridLayout {
             continue;
           const std::size_t c = corner_index(2 * bx, 2 * by, 2 * bz);
           if (start_[c] != start_[c + 1])
-            scan<2>(by_block_, q, start_[c], start_[c + 1], best_d2, best);
+            scan<W, 2>(by_block_, q, start_[c], start_[c + 1], best_d2, best);
         }
       }
     }
@@ -177,6 +199,7 @@ class NnGrid : public NnGridLayout {
   // Scans, row by row, the cells within sqrt(best_d2) of q except those of corner (kx, ky,
   // kz)'s block (already scanned). False, having scanned nothing, when the ball spans more
   // than max_cell_span cells along an axis: the block search is cheaper then.
+  template <int W>
   bool scan_cells(const Query& q, float& best_d2, Point& best, int kx, int ky, int kz) const {
     const float r = std::sqrt(best_d2);
     const int x0 = std::max(floor_int((q.x - r) * inv_cell_), 0);
@@ -227,7 +250,7 @@ class NnGrid : public NnGridLayout {
           const std::uint32_t first = cell_start_[row + static_cast<std::size_t>(from)];
           const std::uint32_t last = cell_start_[row + static_cast<std::size_t>(to) + 1];
           if (first != last)
-            scan<1>(by_cell_, q, first, last, best_d2, best);
+            scan<W, 1>(by_cell_, q, first, last, best_d2, best);
         };
         if (!block_row) {
           run(a, b);
@@ -243,18 +266,11 @@ class NnGrid : public NnGridLayout {
   }
 
   // The nearest of slots [first, last) of `s` strictly closer than best_d2 (nn_scan.hpp).
-  template <int A>
+  template <int W, int A>
   void scan(const Slots& s, const Query& q, std::uint32_t first, std::uint32_t last, float& best_d2,
             Point& best) const {
     std::size_t k = 0;
-#if HANDPOSE_NN_GRID_DISPATCH
-    if (wide_) {
-      if (nn_scan_avx2<A>(s, q, first, last, best_d2, k))
-        best = Point{s.xs[k], s.ys[k], s.zs[k], s.ids[k]};
-      return;
-    }
-#endif
-    if (nn_scan_lanes<simd_lanes, A>(s, q, first, last, best_d2, k))
+    if (nn_scan_lanes<W, A>(s, q, first, last, best_d2, k))
       best = Point{s.xs[k], s.ys[k], s.zs[k], s.ids[k]};
   }
 };

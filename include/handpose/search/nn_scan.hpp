@@ -3,7 +3,8 @@
 #pragma once
 
 // The vectorised scan of NnGrid (nn_grid.hpp): the nearest of a run of points to a query,
-// in 4 or 8 float lanes, with an AVX2 build chosen at run time on baseline x86-64.
+// in 4 or 8 float lanes (NnGrid compiles its 8-lane search for AVX2, chosen at run time on
+// baseline x86-64).
 
 #include <cstddef>
 #include <cstdint>
@@ -13,7 +14,7 @@
 
 #include <handpose/detail/simd.hpp>
 
-// x86-64 builds for the baseline ISA also carry an AVX2 scan, chosen at run time.
+// x86-64 builds for the baseline ISA also carry an AVX2 search, chosen at run time.
 #if !defined(HANDPOSE_NN_GRID_DISPATCH)
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(__AVX2__)
 #define HANDPOSE_NN_GRID_DISPATCH 1
@@ -94,6 +95,18 @@ template <class V>
   }
 }
 
+/// Whether any lane of the mask v is set (its lanes OR-ed as 64-bit words: no movemask in the
+/// vector extensions).
+template <class V>
+[[gnu::always_inline]] inline bool any_lane(const V& v) {
+  std::uint64_t w[sizeof(V) / 8];
+  std::memcpy(w, &v, sizeof w);
+  std::uint64_t any = 0;
+  for (const std::uint64_t x : w)
+    any |= x;
+  return any != 0;
+}
+
 /// Scans slots [first, last) of `s` `A W` at a time (W lanes, A accumulators: two for long
 /// runs, one for short ones) for the point nearest to q (grid-local) strictly closer than
 /// best_d2. Reading past `last` is harmless: those are real points, and a real point can only
@@ -139,9 +152,16 @@ template <int W, int A, class Query>
       cur[h] += step;
     }
   }
+  // A lane that found nothing still holds the bound: most scans find nothing closer than the
+  // point ICP matched last time, and end here, before any reduction across lanes.
+  const vf bound = vf{} + best_d2;
+  vi closer = vmin[0] < bound;
+  for (int h = 1; h < A; ++h)
+    closer |= vmin[h] < bound;
+  if (!any_lane(closer))
+    return false;
   // The lane minima, reduced in registers (a scalar pass over the lanes, with a branch
-  // each, cost a third of the scan). A lane that found nothing still holds the bound, so
-  // the minimum is below best_d2 only when some point is; ties go to the lowest slot.
+  // each, cost a third of the scan); ties go to the lowest slot.
   vf m = vmin[0];
   vi sl = slot[0];
   for (int h = 1; h < A; ++h) {
@@ -152,8 +172,6 @@ template <int W, int A, class Query>
   }
   vf all = m;
   lanes_min(all);
-  if (!(all[0] < best_d2))
-    return false;
   const vi at = m == all;
   vi lowest = (sl & at) | ((vi{} + std::numeric_limits<std::int32_t>::max()) & ~at);
   lanes_min(lowest);
@@ -161,16 +179,5 @@ template <int W, int A, class Query>
   best_d2 = all[0];
   return true;
 }
-
-#if HANDPOSE_NN_GRID_DISPATCH
-/// The same scan compiled for AVX2 (8 lanes), chosen at run time when the CPU has it: the
-/// library itself is built for the baseline ISA.
-template <int A, class Query>
-__attribute__((target("avx2"), noinline)) bool nn_scan_avx2(const NnSlots& s, const Query& q,
-                                                            std::uint32_t first, std::uint32_t last,
-                                                            float& best_d2, std::size_t& found) {
-  return nn_scan_lanes<8, A>(s, q, first, last, best_d2, found);
-}
-#endif
 
 }  // namespace handpose::detail
