@@ -126,19 +126,6 @@ class Searcher {
     const ClusterCloud& cc = clusters_.at(k);
     return scorer_.judge(tpl, cc, cc.target->align(scorer_[tpl].model, from, ip, ws_));
   }
-  /// Template tpl on cluster k by the full stochastic search.
-  [[nodiscard]] Candidate search(std::size_t tpl, int k) const {
-    StochasticIcpParams sp = search_params(tpl, 0);
-    return polished(tpl, k, stochastic_icp(scorer_[tpl].model, *clusters_.at(k).target, sp));
-  }
-  /// Template tpl on cluster k by a stochastic search around `prior`.
-  [[nodiscard]] Candidate search_around(std::size_t tpl, int k,
-                                        const Eigen::Isometry3d& prior) const {
-    return polished(
-        tpl, k,
-        stochastic_icp(scorer_[tpl].model, *clusters_.at(k).target, around_params(tpl), prior));
-  }
-
   /// `track` of every template of `tpls`.
   [[nodiscard]] CandidateSet track_all(std::span<const std::size_t> tpls, int k,
                                        const Eigen::Isometry3d& from) const {
@@ -151,11 +138,13 @@ class Searcher {
                                         const Eigen::Isometry3d& from, Pick&& run) const {
     return each(tpls, [&](std::size_t t) { return run(t) ? track(t, k, from) : not_run(t, from); });
   }
-  /// `search` of every template of `tpls` (their restarts share the threads).
+  /// Every template of `tpls` on cluster k by the full stochastic search (their restarts
+  /// share the threads).
   [[nodiscard]] CandidateSet search_all(std::span<const std::size_t> tpls, int k) const {
     return search_each(tpls, k, nullptr);
   }
-  /// `search_around` of every template of `tpls` (their restarts share the threads).
+  /// Every template of `tpls` on cluster k by a stochastic search around `prior` (their
+  /// restarts share the threads).
   [[nodiscard]] CandidateSet search_all_around(std::span<const std::size_t> tpls, int k,
                                                const Eigen::Isometry3d& prior) const {
     return search_each(tpls, k, &prior);
@@ -165,7 +154,7 @@ class Searcher {
   [[nodiscard]] const FrameClusters& clusters() const noexcept { return clusters_; }
 
  private:
-  // search() or, with a prior, search_around() of every template of tpls, as one batch.
+  // The stochastic search (around `prior` if not null) of every template of tpls, one batch.
   [[nodiscard]] CandidateSet search_each(std::span<const std::size_t> tpls, int k,
                                          const Eigen::Isometry3d* prior) const {
     std::vector<const IcpModel*> models;
